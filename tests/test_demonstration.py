@@ -27,8 +27,11 @@ def test_plan_covers_taxonomy_and_counts():
 
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
+    """Six demonstrations (all three grasp types, all three object families) of one subject: the synthesis costs per
+    subject (one reach loop each), the mapping mostly per CLIK step, not per demonstration."""
     out = tmp_path_factory.mktemp("demo")
-    path, rec = synthesize_demonstrations(out, n_subjects=2, seed=1, n_demonstrations=8)
+    path, rec = synthesize_demonstrations(out, n_subjects=1, seed=1, n_demonstrations=6)
+    assert set(rec.grasp_type) == {"power", "precision", "lateral"}
     return out, path, rec
 
 

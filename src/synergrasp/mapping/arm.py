@@ -46,10 +46,16 @@ START_FRACTION = 0.3  # the mapping starts at this fraction of the reach (the hu
 ELBOW_GAIN = 200.0  # [1/s] null-space gain of the elbow flexion (K T = 0.2 per step)
 _TRACK = ClikSettings(max_iterations=15)
 _FINAL = ClikSettings(max_iterations=1500, tolerance=1e-9)
+_FINAL_NULL = ClikSettings(max_iterations=_FINAL.max_iterations, tolerance=0.0)
+"""Chain 2's final solves go on until the steps vanish: stopping at a small orientation error would also stop the
+elbow flexion's null-space motion (slower: ELBOW_GAIN T = 0.2 per step against the task's 0.5) short of its goal."""
 _ARM_SITES = ("shoulder", "elbow", "elbow_frame", "wrist")
 _CHAIN_1, _CHAIN_2 = (0, 1, 2), (3, 4, 5, 6)
 _SEEDS_1 = np.array([[a1, a2, 0.0] for a1 in (0.0, np.pi / 2, -np.pi / 2, np.pi - 0.01) for a2 in (-1.0, 1.0)])
 """[rad] starts of the initial chain-1 solve (both shoulder branches), the best one is kept."""
+_SEED_SEARCH = ClikSettings(max_iterations=200, tolerance=_FINAL.tolerance)
+"""The seeds' first round: a free seed settles well within it (the error halves per step); one caught at a joint
+limit crawls on for up to _FINAL's steps far from the target, so only the best seed of each reach goes on."""
 
 
 def instrumented_arm(arm: RobotModel) -> RobotModel:
@@ -268,13 +274,13 @@ def corresponding_posture(arm: RobotModel, motion: HumanArmMotion, geometry: Arm
     seeds = len(_SEEDS_1)
     q = np.zeros((n * seeds, arm.nj))
     q[:, :3] = np.tile(_SEEDS_1, (n, 1))
-    q = chains.elbow(q, np.repeat(R_elbow, seeds, axis=0), _FINAL)
+    q = chains.elbow(q, np.repeat(R_elbow, seeds, axis=0), _SEED_SEARCH)
     reached = site_poses(arm, q, ["elbow_frame"]).rotation[:, 0]
     cost = rotation_angle(reached, np.repeat(R_elbow, seeds, axis=0)).reshape(n, seeds)
     cost = cost + 1e-3 * np.linalg.norm(q[:, :3], axis=1).reshape(n, seeds)
-    q = q.reshape(n, seeds, arm.nj)[np.arange(n), np.argmin(cost, axis=1)]
+    q = chains.elbow(q.reshape(n, seeds, arm.nj)[np.arange(n), np.argmin(cost, axis=1)], R_elbow, _FINAL)
     q[:, 3] = np.clip(motion.elbow_flexion[index], arm.joint_lower[3], arm.joint_upper[3])
-    return chains.hand(q, R_flange0, motion.elbow_flexion[index], _FINAL)
+    return chains.hand(q, R_flange0, motion.elbow_flexion[index], _FINAL_NULL)
 
 
 def map_arm(arm: RobotModel, motion: HumanArmMotion, geometry: ArmGeometry
@@ -322,9 +328,10 @@ def map_arm(arm: RobotModel, motion: HumanArmMotion, geometry: ArmGeometry
     R_i_h = np.swapaxes(motion.R_palm[rows, first], 1, 2)
     q = q_start.copy()
     for k in range(1, SAMPLES):
-        settings = _FINAL if k == SAMPLES - 1 else _TRACK
+        last = k == SAMPLES - 1
         moving = (k > first)[:, None]
-        q_new = chains.elbow(q, motion.R_upper_arm[:, k] @ R_i_e @ R_k_e, settings)  # eqs. (2)-(3)
-        q_new = chains.hand(q_new, motion.R_palm[:, k] @ R_i_h @ R_k_h, motion.elbow_flexion[:, k], settings)  # eq. (4)
+        q_new = chains.elbow(q, motion.R_upper_arm[:, k] @ R_i_e @ R_k_e, _FINAL if last else _TRACK)  # eqs. (2)-(3)
+        q_new = chains.hand(q_new, motion.R_palm[:, k] @ R_i_h @ R_k_h, motion.elbow_flexion[:, k],
+                            _FINAL_NULL if last else _TRACK)  # eq. (4)
         q = np.where(moving, q_new, q)
     return (_measures(arm, q_direct, motion, target, geometry), _measures(arm, q, motion, target, geometry), reachable)

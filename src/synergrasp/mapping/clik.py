@@ -157,7 +157,9 @@ def solve_clik(
         if not active.any():
             break
         qdot0 = None if null_velocity is None else null_velocity(q)
-        q_new = clik_step(q, error, J, settings, qdot0)
+        rows = np.flatnonzero(active)  # only the problems still moving pay for a step (the SVD)
+        q_new = q.copy()
+        q_new[rows] = clik_step(q[rows], error[rows], J[rows], settings, None if qdot0 is None else qdot0[rows])
         if project is not None:
             q_new = project(q_new)
         moved = np.max(np.abs(q_new - q), axis=-1) > settings.step_tolerance
