@@ -46,17 +46,25 @@ def test_hand_file_round_trip_and_fingertips_near_surface(demo):
 @pytest.mark.slow
 def test_map_writes_what_the_networks_need(demo, tmp_path):
     out, _, rec = demo
-    grasps = map_demonstrations(out)
+    grasps = map_demonstrations(out, workers=2)
     write_robot_grasps(tmp_path / "g.h5", grasps)
     back = read_robot_grasps(tmp_path / "g.h5")
     assert back.columns["hand_synergies"].shape == (len(rec), 3)
     assert back.columns["arm_synergies"].shape == (len(rec), 2)
     mean = back.attrs["hand_synergy_mean"]
     comps = back.attrs["hand_synergy_components"]
-    # synergy coefficients turn back into the synergy-CLIK's motor values through the stored basis
-    motors = mean + back.columns["hand_synergies"] @ comps
-    hand_joints = back.columns["hand_synergy_joints"]
-    assert np.all(np.isfinite(motors)) and hand_joints.shape == (len(rec), 20)
+    # the synergies are the PCA of the placed grasps that hold: the basis' mean is their mean, their coefficients
+    # the projections onto it
+    held = back.columns["physics_hold"].astype(bool)
+    assert held.sum() >= 4 and held.sum() <= len(rec)
+    motors = back.columns["hand_motors"][held]
+    np.testing.assert_allclose(mean, motors.mean(axis=0), atol=1e-12)
+    np.testing.assert_allclose(back.columns["hand_synergies"][held], (motors - mean) @ comps.T, atol=1e-12)
+    # placement moves the palm, never turns it: the mapped orientation (already turned to its group's azimuth) stays
+    turn = quat_to_matrix(back.columns["palm_quaternion"]) @ np.swapaxes(
+        quat_to_matrix(back.columns["mapped_palm_quaternion"]), 1, 2)
+    np.testing.assert_allclose(turn, np.broadcast_to(np.eye(3), turn.shape), atol=1e-9)
+    assert back.columns["hand_synergy_joints"].shape == (len(rec), 20)
     assert np.all(back.columns["palm_position_error_direct"] <= back.columns["palm_position_error_human_like"] + 1e-3)
 
 

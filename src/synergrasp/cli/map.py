@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 
 import numpy as np
 
@@ -17,19 +18,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--hand", default="schunk_svh")
     parser.add_argument("--arm", default="kuka_lwr4")
     parser.add_argument("--out", required=True, help="robot grasp file (.h5)")
+    parser.add_argument("--workers", type=int, default=None, help="processes placing the grasps (default: all cores)")
     parser.add_argument("--json", action="store_true", help="print the mean errors as JSON")
     parser.set_defaults(handler=run_map)
 
 
 def run_map(args: argparse.Namespace) -> int:
-    grasps = map_demonstrations(args.directory, args.hand, args.arm)
+    grasps = map_demonstrations(args.directory, args.hand, args.arm, workers=args.workers or os.cpu_count() or 1)
     write_robot_grasps(args.out, grasps)
+    held = grasps.columns["physics_hold"]
     errors = {name: float(np.mean(value)) for name, value in grasps.columns.items() if name.endswith("error")
               or "_error_" in name}
     if args.json:
-        print_json({"grasps": len(grasps), "mean_errors": errors})
+        print_json({"grasps": len(grasps), "physics_hold": int(held.sum()), "mean_errors": errors})
     else:
-        print(f"{len(grasps)} grasps mapped to {args.out}")
+        print(f"{len(grasps)} grasps mapped to {args.out}; {int(held.sum())} hold in physics once placed")
         for name, value in errors.items():
             print(f"  mean {name}: {value:.4g}")
     return 0

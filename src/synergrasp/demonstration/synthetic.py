@@ -4,8 +4,9 @@ For each demonstration (a plan of 50 by default: 11 spheres and 11 cylinders eac
 precision grasp, 6 boxes with a lateral grasp, rotating over the subjects):
 
 - Hand: the ``human_hand`` model at the subject's hand length is placed by the grasp type's rule (power: palm on
-  the object; precision: palm away, thumb-index-middle tips on it; lateral: the box between the thumb pad and the
-  radial side of the curled index finger), and each digit closes along its own joint path until one of its contact
+  the object, spheres from above, cylinders from the side with the thumb up; precision: from above, palm away,
+  thumb-index-middle tips on the sphere or around the cylinder's top; lateral: the box between the thumb pad and
+  the radial side of the curled index finger), and each digit closes along its own joint path until one of its contact
   sites touches the object surface (or the path ends). Fingertips and palm pose are recorded in the object frame with
   the noise of an RGB-D fingertip tracker (FINGERTIP_NOISE, PALM_NOISE).
 - Arm: a right human arm (:mod:`synergrasp.demonstration.human_arm`) stands at the subject's sternum (T8, with a
@@ -126,22 +127,20 @@ def _palm_pose(task: DemonstrationTask, hand_length: float, rng: np.random.Gener
     hl = hand_length
     d, h, _ = task.dimensions
     r = d / 2
-    if task.family == "sphere":
+    top = task.family == "sphere" or task.grasp_type == "precision"
+    if top:  # from above, palm down: spheres, and the tripod precision grasp of a cylinder's top
         yaw = rng.uniform(-0.35, 0.35)
         distal = np.array([np.cos(yaw), np.sin(yaw), 0.0])
         R = _frame(np.array([0.0, 0.0, -1.0]), np.cross(distal, [0.0, 0.0, -1.0]))
         gap, back = (0.004, 0.12 * hl) if task.grasp_type == "power" else (0.22 * hl, 0.22 * hl)
-        position = np.array([0.0, 0.0, r + gap]) - back * R[:, 1]
+        top_height = r if task.family == "sphere" else h / 2
+        position = np.array([0.0, 0.0, top_height + gap]) - back * R[:, 1]
         return position, R
-    if task.family == "cylinder":
+    if task.family == "cylinder":  # power grasp from the side, thumb up
         phi = rng.uniform(np.deg2rad(60), np.deg2rad(90))
         approach = np.array([np.cos(phi), np.sin(phi), 0.0])
         R = _frame(approach, np.array([0.0, 0.0, 1.0]))
-        if task.grasp_type == "power":
-            gap, back, z = 0.004, 0.15 * hl, rng.uniform(-0.2, 0.2) * h
-        else:
-            gap, back, z = 0.2 * hl, 0.22 * hl, h / 2 - rng.uniform(0.02, 0.04)
-        position = -approach * (r + gap) - back * R[:, 1] + np.array([0.0, 0.0, z])
+        position = -approach * (r + 0.004) - 0.15 * hl * R[:, 1] + np.array([0.0, 0.0, rng.uniform(-0.2, 0.2) * h])
         return position, R
     # box, lateral: radial (+x of the hand) along +y of the box; fingers forward and down
     tilt = rng.uniform(0.35, 0.7)

@@ -1,9 +1,12 @@
 """The whole mapping of a demonstration folder onto a robot hand and arm: the robot grasp database of paper 1.
 
 :func:`map_demonstrations` reads ``hand_demonstrations.h5`` and the MVNX files it names, maps the fingertips onto the
-hand (motor CLIK, then SVH motor synergies by PCA, then CLIK in synergy space), puts the robot palm where the human
-palm was (axes by ``R_SVHPALM_HUMANPALM``), fits the Cartesian arm synergies, and maps each reach onto the arm by
-both methods. The result's columns and attrs are those of the robot grasp file (``docs/demonstrations.md``).
+hand (motor CLIK), puts the robot palm where the human palm was (axes by ``R_SVHPALM_HUMANPALM``), turns the palm
+of a sphere or cylinder grasp about the object's axis to its group's mean azimuth (:func:`canonical_azimuth`), places
+each mapped grasp on its object (:mod:`synergrasp.mapping.placement`: the robot hand finds its own contact and the
+grasp is tested in MuJoCo), computes the SVH motor synergies by PCA of the placed grasps that hold and the CLIK in
+synergy space, fits the Cartesian arm synergies on the same grasps, and maps each reach onto the arm by both methods.
+The result's columns and attrs are those of the robot grasp file (``docs/demonstrations.md``).
 """
 
 from __future__ import annotations
@@ -20,7 +23,8 @@ from synergrasp.io.demonstration import read_hand_recording
 from synergrasp.mapping.arm import arm_geometry, human_motion, instrumented_arm, map_arm
 from synergrasp.mapping.hand import (HUMAN_DIGIT_BASES, R_SVHPALM_HUMANPALM, SVH_DIGIT_BASES, digit_reach, fingertip_clik,
                                      hand_geometry, motor_permutation, scale_fingertips, synergy_clik)
-from synergrasp.mapping.rotations import matrix_to_quat, quat_to_matrix
+from synergrasp.mapping.placement import place_grasps
+from synergrasp.mapping.rotations import matrix_to_quat, quat_to_matrix, rotation_about_z
 from synergrasp.robots import body_poses, load_robot, site_poses
 from synergrasp.synergy import SynergyBasis
 from synergrasp.synergy.arm import CartesianSynergies
@@ -40,9 +44,55 @@ class RobotGrasps:
     def __len__(self) -> int:
         return len(self.columns["grasp_type"])
 
+    def select(self, rows: np.ndarray) -> RobotGrasps:
+        """The database of the rows ``rows`` (bool mask (N,) or indices), attrs kept."""
+        index = np.arange(len(self))[rows]
+        return RobotGrasps({name: tuple(value[i] for i in index) if isinstance(value, tuple) else np.asarray(value)[index]
+                            for name, value in self.columns.items()}, self.attrs)
 
-def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str = "kuka_lwr4") -> RobotGrasps:
-    """Map every demonstration of ``directory`` onto ``hand`` (SVH) and ``arm`` (7-joint LWR-like arm)."""
+    def held(self) -> RobotGrasps:
+        """The rows whose placed grasp held in physics (all rows of a file without the ``physics_hold`` column)."""
+        if "physics_hold" not in self.columns:
+            return self
+        return self.select(np.asarray(self.columns["physics_hold"]).astype(bool))
+
+
+SYMMETRIC_FAMILIES = ("sphere", "cylinder")
+"""Object families symmetric about their z axis: a grasp turned about it is the same grasp."""
+
+
+def _azimuth(rotation: np.ndarray) -> np.ndarray:
+    """(N,) [rad] the azimuth about the object's z axis of palm orientations (N, 3, 3): that of the approach (palm
+    z) axis, or of the distal (palm x) axis where the approach is within 60 deg of vertical."""
+    approach, distal = rotation[:, :, 2], rotation[:, :, 0]
+    axis = np.where((np.hypot(approach[:, 0], approach[:, 1]) > 0.5)[:, None], approach, distal)
+    return np.arctan2(axis[:, 1], axis[:, 0])
+
+
+def canonical_azimuth(family: tuple[str, ...], grasp_type: tuple[str, ...], position: np.ndarray,
+                      rotation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Palm poses ``T_object_palm`` (N, 3) [m], (N, 3, 3) of sphere and cylinder grasps turned about the object's z
+    axis to the circular mean azimuth of their (family, grasp type) group; other rows unchanged.
+
+    The object is the same after the turn, so the grasp is too; the turn removes the variation that comes from where
+    each subject stood, which the two arm synergies would otherwise have to carry."""
+    position, rotation = position.copy(), rotation.copy()
+    azimuth = _azimuth(rotation)
+    for key in set(zip(family, grasp_type)):
+        rows = np.flatnonzero([(f, t) == key for f, t in zip(family, grasp_type)])
+        if key[0] not in SYMMETRIC_FAMILIES:
+            continue
+        mean = np.arctan2(np.sin(azimuth[rows]).mean(), np.cos(azimuth[rows]).mean())
+        turn = np.array([rotation_about_z(mean - a) for a in azimuth[rows]])
+        position[rows] = np.einsum("bij,bj->bi", turn, position[rows])
+        rotation[rows] = turn @ rotation[rows]
+    return position, rotation
+
+
+def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str = "kuka_lwr4", *,
+                       workers: int = 1) -> RobotGrasps:
+    """Map every demonstration of ``directory`` onto ``hand`` (SVH) and ``arm`` (7-joint LWR-like arm); ``workers``
+    processes place the grasps on their objects."""
     directory = Path(directory)
     recording = read_hand_recording(directory / HAND_FILE)
     robot_hand, robot_arm = load_robot(hand), instrumented_arm(load_robot(arm))
@@ -61,15 +111,23 @@ def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str
     reach_distance, _ = digit_reach(robot_hand, targets)
     motors_fit = fingertip_clik(robot_hand, targets)
     order = motor_permutation(robot_hand)
-    motors = motors_fit.actuated[:, order]
-    hand_basis = SynergyBasis(HAND_SYNERGIES).fit(motors)
-    coefficients, synergy_fit = synergy_clik(robot_hand, hand_basis, targets)
-    # robot palm pose in the object frame, and the arm synergies
-    palm_R = R_palm @ R_SVHPALM_HUMANPALM.T
-    palm_q = matrix_to_quat(palm_R)
-    arm_basis = CartesianSynergies().fit(recording.palm_position, palm_q)
-    alpha = arm_basis.transform(recording.palm_position, palm_q)
-    p_err, o_err = arm_basis.reconstruction_error(recording.palm_position, palm_q)
+    # the robot palm in the object frame, turned to its group's azimuth, then the grasp placed on the object
+    mapped_R = R_palm @ R_SVHPALM_HUMANPALM.T
+    mapped_p, mapped_R = canonical_azimuth(recording.object_family, recording.grasp_type, recording.palm_position,
+                                           mapped_R)
+    placed = place_grasps(hand, recording.object_spec, mapped_p, mapped_R, motors_fit.actuated, workers=workers)
+    held = placed.held
+    if np.count_nonzero(held) < HAND_SYNERGIES + 1:
+        raise FileFormatError(f"{directory}: only {np.count_nonzero(held)} of {n} mapped grasps hold in physics; "
+                              f"the synergies need at least {HAND_SYNERGIES + 1}")
+    motors = placed.actuated[:, order]
+    hand_basis = SynergyBasis(HAND_SYNERGIES).fit(motors[held])
+    coefficients = hand_basis.transform(motors)
+    synergy_coefficients, synergy_fit = synergy_clik(robot_hand, hand_basis, targets)
+    palm_q = matrix_to_quat(placed.palm_rotation)
+    arm_basis = CartesianSynergies().fit(placed.palm_position[held], palm_q[held])
+    alpha = arm_basis.transform(placed.palm_position, palm_q)
+    p_err, o_err = arm_basis.reconstruction_error(placed.palm_position, palm_q)
     # arm
     mvnx = []
     for name in recording.arm_recording:
@@ -85,13 +143,17 @@ def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str
         "object_dimensions": recording.object_dimensions, "grasp_type": recording.grasp_type,
         "grasp_type_bit": np.array([t != "power" for t in recording.grasp_type], dtype=np.int64),
         "subject": recording.subject,
-        "hand_joints": motors_fit.joints, "hand_motors": motors, "hand_synergies": coefficients,
-        "hand_synergy_joints": synergy_fit.joints,
+        "hand_joints": placed.joints, "hand_motors": motors, "hand_synergies": coefficients,
+        "mapped_hand_joints": motors_fit.joints, "mapped_hand_motors": motors_fit.actuated[:, order],
+        "hand_synergy_joints": synergy_fit.joints, "synergy_clik_coefficients": synergy_coefficients,
         "fingertip_targets": targets, "fingertip_error": motors_fit.error, "fingertip_max_error": motors_fit.max_error,
         "fingertip_distance": motors_fit.distance, "fingertip_reach_distance": reach_distance,
         "synergy_fingertip_distance": synergy_fit.distance,
         "synergy_fingertip_error": synergy_fit.error, "synergy_fingertip_max_error": synergy_fit.max_error,
-        "palm_position": recording.palm_position, "palm_quaternion": palm_q, "arm_synergies": alpha,
+        "palm_position": placed.palm_position, "palm_quaternion": palm_q, "arm_synergies": alpha,
+        "mapped_palm_position": mapped_p, "mapped_palm_quaternion": matrix_to_quat(mapped_R),
+        "physics_hold": held.astype(np.int64), "placement_shift": placed.shift, "placement_move": placed.move,
+        "placement_epsilon": placed.epsilon, "placement_tried": placed.tried,
         "arm_synergy_position_error": p_err, "arm_synergy_orientation_error": o_err,
         "arm_target_reachable": reachable.astype(np.int64),
     }

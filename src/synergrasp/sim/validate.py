@@ -145,13 +145,21 @@ def _pose_error(reference: tuple[np.ndarray, np.ndarray], current: tuple[np.ndar
 
 
 class GraspTester:
-    """One compiled physics scene and its data, reused for many grasps of one hand on one object."""
+    """One compiled physics scene and its data, reused for many grasps of one hand on one object.
 
-    def __init__(self, hand: RobotModel, obj: GraspObject, options: ValidationOptions | None = None):
+    ``table``: the object stands on a table (a floor plane at its lowest point, object frame z up) under gravity
+    (-z, during the execution as well): fingers closing below it meet the table, a push moves or tips it, and
+    :meth:`lift_test` is the test that fits.
+    """
+
+    def __init__(self, hand: RobotModel, obj: GraspObject, options: ValidationOptions | None = None, *,
+                 table: bool = False):
         self.options = options or ValidationOptions()
         o = self.options
         self.scene = physics_scene(hand, obj, friction=o.friction, density=o.density, mass=o.mass, condim=o.condim,
-                                   noslip_iterations=o.noslip_iterations)
+                                   noslip_iterations=o.noslip_iterations,
+                                   floor=float(obj.aabb.lower[2]) if table else None)
+        self.table = table
         self.data = mujoco.MjData(self.scene.model)
         self._state_kind = mujoco.mjtState.mjSTATE_INTEGRATION
         self._state = np.empty(mujoco.mj_stateSize(self.scene.model, self._state_kind))
@@ -159,7 +167,14 @@ class GraspTester:
     def execute(self, position: np.ndarray, rotation: np.ndarray, joints: np.ndarray, *, close: bool = True
                 ) -> Execution:
         """Execute one grasp (see :func:`execute_grasp`); ``data`` is left in the closed state."""
-        return execute_grasp(self.scene, self.data, position, rotation, joints, self.options.execution, close=close)
+        gravity = self.scene.model.opt.gravity
+        if self.table:
+            gravity[:] = (0.0, 0.0, -self.options.gravity)
+        try:
+            return execute_grasp(self.scene, self.data, position, rotation, joints, self.options.execution,
+                                 close=close)
+        finally:
+            gravity[:] = 0.0
 
     def gravity_test(self) -> tuple[np.ndarray, float, float]:
         """Test the current (closed) state under gravity from the 6 directions.
@@ -194,6 +209,36 @@ class GraspTester:
             mujoco.mj_forward(model, data)
         return held, worst[0], worst[1]
 
+    def lift_test(self, height: float = 0.1, lift_time: float = 0.6, hold_time: float = 1.0) -> tuple[bool, float]:
+        """Lift the current (closed) state by ``height`` [m] along +z in ``lift_time`` [s] under gravity -z, then
+        hold for ``hold_time`` [s] (the paper-1 experiment's test, without the arm).
+
+        Returns:
+            held (the object's pose relative to the hand stayed within the tolerances of the options throughout),
+            and the object's rise [m].
+        """
+        model, data, o = self.scene.model, self.data, self.options
+        reference = _relative_pose(self.scene, data)
+        start = data.mocap_pos[self.scene.mocap].copy()
+        object_start = data.xpos[self.scene.object_body, 2]
+        steps = max(1, int(round(o.check_interval / model.opt.timestep)))
+        lift_checks = max(1, int(np.ceil(lift_time / (steps * model.opt.timestep) - 1e-9)))
+        checks = lift_checks + int(np.ceil(hold_time / (steps * model.opt.timestep) - 1e-9))
+        model.opt.gravity[:] = (0.0, 0.0, -o.gravity)
+        held = True
+        try:
+            for k in range(checks):
+                fraction = min(1.0, (k + 1) / lift_checks)
+                data.mocap_pos[self.scene.mocap] = start + (0.0, 0.0, height * fraction)
+                mujoco.mj_step(model, data, nstep=steps)
+                translation, rotation = _pose_error(reference, _relative_pose(self.scene, data))
+                if translation > o.max_translation or rotation > o.max_rotation:
+                    held = False
+                    break
+        finally:
+            model.opt.gravity[:] = 0.0
+        return held, float(data.xpos[self.scene.object_body, 2] - object_start)
+
     def start_penetration(self, position: np.ndarray, rotation: np.ndarray, joints: np.ndarray) -> float:
         """Deepest hand-object penetration [m] (>= 0) with the hand exactly at the grasp pose."""
         scene, data = self.scene, self.data
@@ -201,8 +246,10 @@ class GraspTester:
         scene.set_base(data, position, rotation)
         scene.set_joints(data, joints)
         mujoco.mj_forward(scene.model, data)
-        depth = [-data.contact[i].dist for i in range(data.ncon)]
-        return float(max([0.0, *depth]))
+        g1, g2 = data.contact.geom1[:data.ncon], data.contact.geom2[:data.ncon]
+        hand_object = ((np.isin(g1, scene.hand_geoms) & np.isin(g2, scene.object_geoms))
+                       | (np.isin(g2, scene.hand_geoms) & np.isin(g1, scene.object_geoms)))
+        return float(max([0.0, *(-data.contact.dist[:data.ncon][hand_object])]))
 
     def run(self, position: np.ndarray, rotation: np.ndarray, joints: np.ndarray, *, close: bool = True
             ) -> tuple[Execution, np.ndarray, float, float, float]:

@@ -1,0 +1,195 @@
+"""Contact-aware placement of mapped robot grasps on the demonstrated object (the robot's own version of a human grasp).
+
+The fingertip CLIK (:mod:`synergrasp.mapping.hand`) copies the human's finger posture and the palm goes where the
+human's was; on a hand of other proportions that grasp does not hold. On the SVH the thumb's base stands 2.5 cm out
+of the palm plane and the fingers flex less than a human's: a cylinder in a human power grasp sits against the
+palm, where the SVH's thumb base is, and the CLIK posture closes the fingers through it. Placement keeps what the
+demonstration says (the palm orientation, the grasp type, the posture motors) and lets the robot hand find the
+contact itself, as the generator does (:mod:`synergrasp.generate.closing`):
+
+1. *Candidates* per grasp: the palm moved proximally along its distal axis by each of ``shifts`` (the object then
+   sits nearer the finger bases, or the fingertips) and toward its ulnar side by each of ``radial_shifts`` (the
+   object nearer the thumb), and the thumb opposition at the CLIK value and at each of ``oppositions`` (fractions
+   of its range); the other posture motor (finger spread) is the CLIK value.
+2. Each candidate opens its closing motors, backs off until the hand is clear of the object, approaches along its
+   approach axis until the first contact and closes each finger until it touches (batched over the candidates).
+3. In order of preference (the smallest palm move, then the opposition nearest the CLIK value), candidates that do not
+   start inside the object are executed in MuJoCo (:class:`synergrasp.sim.validate.GraspTester`: force-limited
+   closing from the candidate's posture; with ``table``, the object stands free on a table, which stops fingers
+   closing below it, and the test is a 10 cm lift, as in paper 1's experiment; else the object is held while the
+   hand closes and the test is the 6-direction gravity test), up to the first that holds.
+4. The kept grasp is that one, with the hand posture MuJoCo closed it to; when none holds, the candidate of largest
+   Ferrari-Canny epsilon with its geometric closing (``held`` False).
+
+Frames: palm poses are ``T_object_palm`` (the hand's palm site), the object's frame z up.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from synergrasp._validation import check_int
+from synergrasp.generate.closing import approach, close
+from synergrasp.generate.problem import GraspProblem
+from synergrasp.generate.refine import DEFAULT_CLEARANCE, back_off
+from synergrasp.generate.sdf_grid import GridSignedDistance
+from synergrasp.generate.trials import Trials, open_hand
+from synergrasp.grasp.contacts import evaluate_grasps
+from synergrasp.objects import parse_spec
+from synergrasp.robots import RobotModel, load_robot, site_poses
+from synergrasp.sim.execute import POSTURE_ACTUATORS
+from synergrasp.sim.validate import GraspTester, ValidationOptions
+
+DEFAULT_SHIFTS = (0.0, 0.015, 0.03, 0.045)
+"""[m] proximal moves of the palm along its distal axis tried for each grasp."""
+DEFAULT_RADIAL_SHIFTS = (0.0, 0.02)
+"""[m] moves of the palm toward its ulnar side tried for each grasp (the object toward the thumb)."""
+DEFAULT_OPPOSITIONS = (0.5, 1.0)
+"""Thumb opposition values tried besides the CLIK one, as fractions of its range."""
+THUMB_OPPOSITION = "thumb_opposition"
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Placed grasps (N of them).
+
+    Attributes:
+        palm_position: (N, 3) [m], palm_rotation: (N, 3, 3): ``T_object_palm`` of the kept grasp.
+        actuated: (N, na) [rad] its actuated coordinates (the model's ``actuated_names`` order); joints: (N, nj).
+        held: (N,) bool, it held in the physics test; epsilon: (N,) its Ferrari-Canny epsilon.
+        shift: (N, 2) [m] its palm move (proximal, ulnar); opposition: (N,) [rad] its thumb opposition.
+        move: (N,) [m] distance between the kept palm position and the demonstrated one.
+        tried: (N,) int, how many candidates were run in physics (in order of preference, up to the first that held).
+    """
+
+    palm_position: np.ndarray
+    palm_rotation: np.ndarray
+    actuated: np.ndarray
+    joints: np.ndarray
+    held: np.ndarray
+    epsilon: np.ndarray
+    shift: np.ndarray
+    opposition: np.ndarray
+    move: np.ndarray
+    tried: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.held)
+
+
+def _palm_in_root(hand: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+    palm = site_poses(hand, hand.joints_from_actuated(open_hand(hand)), [hand.palm_site])
+    return palm.position[0], palm.rotation[0]
+
+
+def place_grasp(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rotation: np.ndarray,
+                actuated: np.ndarray, *, shifts: tuple[float, ...] = DEFAULT_SHIFTS,
+                radial_shifts: tuple[float, ...] = DEFAULT_RADIAL_SHIFTS,
+                oppositions: tuple[float, ...] = DEFAULT_OPPOSITIONS, table: bool = True) -> dict[str, object]:
+    """Place one grasp (see the module docstring) of object ``spec``.
+
+    Args:
+        palm_position: (3,) [m], palm_rotation: (3, 3): the mapped ``T_object_palm``.
+        actuated: (na,) [rad] the mapped (CLIK) actuated coordinates.
+        table: the object stands on a table (at its lowest point): the physics test is a lift from it.
+
+    Returns:
+        the fields of one :class:`Placement` row, by name.
+    """
+    obj = parse_spec(spec)
+    cached = GridSignedDistance.build(obj)
+    problem = GraspProblem(hand, cached)
+    posture = [hand.actuated_names.index(n) for n in _posture_names(hand)]
+    thumb = hand.actuated_names.index(THUMB_OPPOSITION) if THUMB_OPPOSITION in hand.actuated_names else None
+    start = open_hand(hand).copy()
+    start[posture] = actuated[posture]
+    choices = [float(actuated[thumb])] if thumb is not None else [0.0]
+    if thumb is not None:
+        low, high = hand.actuated_lower[thumb], hand.actuated_upper[thumb]
+        choices += [low + f * (high - low) for f in oppositions]
+    # candidates in order of preference: nearest the demonstration first
+    grid = sorted(((s, u, o) for s in shifts for u in radial_shifts for o in choices),
+                  key=lambda c: (np.hypot(c[0], c[1]), abs(c[2] - choices[0])))
+    count = len(grid)
+    opened = np.repeat(start[None], count, axis=0)
+    if thumb is not None:
+        opened[:, thumb] = [o for *_, o in grid]
+    shift = np.array([c[:2] for c in grid])
+    p_root_palm, R_root_palm = _palm_in_root(hand)
+    R_palm = np.repeat(np.asarray(palm_rotation, dtype=np.float64)[None], count, axis=0)
+    p_palm = (np.asarray(palm_position, dtype=np.float64) - shift[:, 0, None] * R_palm[:, :, 0]
+              + shift[:, 1, None] * R_palm[:, :, 1])
+    rotation = R_palm @ R_root_palm.T
+    position = p_palm - rotation @ p_root_palm
+    backed, _ = back_off(hand, cached, position, rotation, opened, DEFAULT_CLEARANCE)
+    aim = np.broadcast_to(np.asarray(obj.center_of_mass, dtype=np.float64), (count, 3))
+    stopped, witness = approach(problem, Trials(backed, rotation, opened, aim))
+    closed, _ = close(problem, stopped, rotation, opened, witness)
+    checks = evaluate_grasps(hand, obj, stopped, rotation, hand.joints_from_actuated(closed))
+    options = ValidationOptions()
+    if table:  # the object stands free on the table, as in the experiment: a push during the closing moves it
+        options = replace(options, execution=replace(options.execution, hold_object=False))
+    tester = GraspTester(hand, obj, options, table=table)
+    best, held, joints, tried = None, False, None, 0
+    for k in np.flatnonzero(checks.penetration <= tester.options.max_start_penetration):
+        q = hand.joints_from_actuated(closed[k])
+        if tester.start_penetration(stopped[k], rotation[k], q) > tester.options.max_start_penetration:
+            continue
+        execution = tester.execute(stopped[k], rotation[k], q)
+        tried += 1
+        if tester.lift_test()[0] if table else tester.gravity_test()[0].all():
+            best, held, joints = int(k), True, execution.joints
+            break
+    if best is None:
+        best = int(np.argmax(checks.epsilon))
+        joints = hand.joints_from_actuated(closed[best])
+    palm = stopped[best] + rotation[best] @ p_root_palm
+    return {"palm_position": palm, "palm_rotation": rotation[best] @ R_root_palm,
+            "actuated": hand.actuated_from_joints(joints), "joints": joints, "held": held,
+            "epsilon": float(checks.epsilon[best]), "shift": shift[best],
+            "opposition": float(opened[best, thumb]) if thumb is not None else 0.0,
+            "move": float(np.linalg.norm(palm - palm_position)), "tried": tried}
+
+
+def _posture_names(hand: RobotModel) -> tuple[str, ...]:
+    """The posture (non-closing) motors' joint names of ``hand`` (the physics execution's, by actuator name)."""
+    m = hand.mj_model
+    names = POSTURE_ACTUATORS.get(hand.name, ())
+    return tuple(m.joint(int(m.actuator_trnid[m.actuator(n).id, 0])).name for n in names)
+
+
+_HAND: dict[str, RobotModel] = {}
+
+
+def _place_row(hand_name: str, spec: str, palm_position: np.ndarray, palm_rotation: np.ndarray,
+               actuated: np.ndarray, table: bool) -> dict[str, object]:
+    hand = _HAND.get(hand_name)
+    if hand is None:
+        hand = _HAND[hand_name] = load_robot(hand_name)
+    return place_grasp(hand, spec, palm_position, palm_rotation, actuated, table=table)
+
+
+def place_grasps(hand_name: str, specs: tuple[str, ...], palm_position: np.ndarray, palm_rotation: np.ndarray,
+                 actuated: np.ndarray, *, table: bool = True, workers: int = 1) -> Placement:
+    """Place N mapped grasps (:func:`place_grasp`), over ``workers`` processes.
+
+    Args:
+        hand_name: built-in hand (or MJCF path) the grasps are of.
+        specs: (N,) object specs; palm_position: (N, 3) [m]; palm_rotation: (N, 3, 3); actuated: (N, na) [rad].
+    """
+    workers = check_int("workers", workers, minimum=1)
+    args = [(hand_name, s, p, R, a, table) for s, p, R, a in zip(specs, palm_position, palm_rotation, actuated)]
+    if workers == 1 or len(args) <= 1:
+        rows = [_place_row(*a) for a in args]
+    else:
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=min(workers, len(args)), mp_context=context) as pool:
+            rows = list(pool.map(_place_row, *zip(*args)))
+    return Placement(**{name: np.array([row[name] for row in rows]) for name in Placement.__dataclass_fields__})
+
+
+__all__ = ["DEFAULT_OPPOSITIONS", "DEFAULT_SHIFTS", "Placement", "place_grasp", "place_grasps"]
