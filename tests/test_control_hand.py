@@ -170,3 +170,24 @@ def test_svh_in_mujoco_blocked_finger_stops_while_the_others_close():
     assert state.motors[index & state.stopped].max() < target_motor - 0.1
     assert any(name.startswith("index") for name in touched)  # and the cube was what stopped it
     assert not any(name.startswith(("middle", "ring", "little")) for name in touched)
+
+
+def test_held_posture_motors_keep_their_value_and_the_rest_carry_their_synergy_motion():
+    """Motors held from the start (the SVH's thumb opposition and spread) never move; with re-projection the free
+    motors' synergy velocity is the least-squares best for the desired one (damping 0: exact where S_F is full rank)."""
+    mean, S = _basis(3)
+    held = np.zeros(NU, dtype=bool)
+    held[[1, 8]] = True
+    open_motors = mean + np.array([-0.2, 0.1, 0.0]) @ S
+    controller = SynergyHandController(mean, S, np.full(NU, -5.0), np.full(NU, 5.0), np.full(NU, np.inf),
+                                       np.array([0.3, -0.1, 0.2]), open_motors,
+                                       HandControlSettings(reprojection_damping=0.0, max_speed=100.0))
+    state = controller.start(held=held)
+    assert np.array_equal(state.stopped, held)
+    desired = controller.settings.gain * (controller.closing_motors - state.motors)
+    velocity = controller.velocity(state)
+    np.testing.assert_array_equal(velocity[held], 0.0)
+    np.testing.assert_allclose(S @ velocity, S @ desired, atol=1e-10)  # 7 free motors can give any 3-D synergy rate
+    for _ in range(200):
+        state = controller.step(state, np.zeros(NU), 0.002)
+    np.testing.assert_array_equal(state.motors[held], open_motors[held])

@@ -60,6 +60,12 @@ def test_approach_posture_sets_the_named_motors_within_their_ranges():
     np.testing.assert_array_equal(approach_posture(lower, upper, names, ()), lower)  # no pre-shape: the open hand
     with pytest.raises(NotFoundError, match="thumb_roll"):
         approach_posture(lower, upper, names, (("thumb_roll", 0.5),))
+    # posture motors take the planned grasp's value (clipped), the others stay open; a pre-shape still overrides
+    planned = np.array([0.7, 1.5, 0.1])
+    np.testing.assert_allclose(approach_posture(lower, upper, names, (), planned=planned,
+                                                posture=("thumb_opposition",)), [0.0, 0.9, -0.2], atol=1e-12)
+    np.testing.assert_allclose(approach_posture(lower, upper, names, (("thumb_opposition", 0.0),), planned=planned,
+                                                posture=("thumb_opposition",)), lower, atol=1e-12)
     with pytest.raises(InvalidParameterError, match="'preshape'"):
         ReachOptions(preshape=(("thumb_opposition", 1.5),))
 
@@ -80,6 +86,10 @@ def test_object_rests_on_the_table(spec):
     assert scene.touching(data, scene.object_geoms, np.array([scene.table_geom]))
     assert not scene.touching(data, scene.robot_geoms, scene.object_geoms)
     assert scene.model.body_mass[scene.object_body] == pytest.approx(500.0 * obj.volume, rel=1e-6)
+    # at rest the table carries the object's weight; the hand presses on nothing
+    weight = scene.model.body_mass[scene.object_body] * 9.81
+    assert scene.contact_force(data, scene.object_geoms, np.array([scene.table_geom])) == pytest.approx(weight, rel=0.02)
+    assert scene.contact_force(data, scene.robot_geoms, scene.object_geoms) == 0.0
     assert set(scene.object_geoms).isdisjoint(scene.robot_geoms)
     names = [mujoco.mj_id2name(scene.model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in scene.hand_servos]
     assert names == ["svh_" + n for n in scene.motor_names]

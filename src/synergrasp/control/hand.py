@@ -109,10 +109,12 @@ class SynergyHandController:
         self.closing_direction = np.sign(self.closing_motors - self.open_motors)
         """(nu,) +1, -1 or 0: the way each motor moves from the open hand to its closing target."""
 
-    def start(self) -> HandState:
-        """The state at the open hand, no motor stopped."""
+    def start(self, held: object = None) -> HandState:
+        """The state at the open hand, no motor stopped but those of ``held`` ((nu,) bool, default none): posture
+        motors that keep their start value through the closing (their share of the synergy motion re-projected)."""
         nu = len(self.mean)
-        return HandState(self.open_motors.copy(), np.zeros(nu, dtype=bool), np.zeros(nu, dtype=np.int64))
+        stopped = np.zeros(nu, dtype=bool) if held is None else _vector("held", held, nu).astype(bool)
+        return HandState(self.open_motors.copy(), stopped, np.zeros(nu, dtype=np.int64))
 
     def velocity(self, state: HandState) -> np.ndarray:
         """Motor velocity (nu,) [rad/s] of the law at ``state`` (stopped motors 0, re-projection applied)."""

@@ -36,6 +36,7 @@ from synergrasp.mapping.rotations import rotation_angle
 from synergrasp.objects import parse_spec
 from synergrasp.robots import load_robot
 from synergrasp.robots.model import RobotModel
+from synergrasp.sim.execute import POSTURE_ACTUATORS
 
 ROBOT = "kuka_lwr4_svh"
 HOME = (0.0, -0.5, 0.0, 1.4, 0.0, -0.9, 0.0)
@@ -51,8 +52,9 @@ class ReachOptions:
     Attributes:
         plan: the planner's distances and speeds (lift height included).
         arm: CLIK gains (its ``dt`` must divide the physics step).
-        hand: the synergy-space hand controller's gains; here closing to the networks' target itself (no
-            overshoot: closing beyond it swung the thumb off and pushed objects over in paper 1's grasps).
+        hand: the synergy-space hand controller's gains; its closing target lies ``overshoot`` beyond the networks'
+            target (the robot grasps of the database touch the object without pressing: closing to them exactly
+            leaves no grip).
         threshold_fraction: each hand motor's effort threshold as a fraction of its servo's force limit.
         close_time: time given to the closing [s]; without correction the targets ramp over ``ramp_fraction`` of it.
         ramp_fraction: see ``close_time``.
@@ -60,16 +62,19 @@ class ReachOptions:
         hold_time: time the lifted object is held [s].
         drop_tolerance: how much less than ``lift`` the object may have risen at the end [m].
         object_xy: (2,) [m] the object's place on the table; object_yaw: its turn about z [rad].
-        guarded: the approach stops where the hand first touches the object (the LWR senses the contact through
-            its joint torque sensors), instead of pushing on to the planned pose.
-        preshape: the hand's posture for reach and approach: (motor name, fraction of its range from its lower
-            limit) pairs, the other motors open (at their lower limits); the hand closes from there. A thumb
-            pre-shaped out of the way does not meet the object first.
+        guarded: the approach stops where the hand first presses on the object with ``guard_force`` (the LWR
+            senses the contact through its joint torque sensors), instead of pushing on to the planned pose.
+        guard_force: [N] total hand-object normal force that stops a guarded approach (a finger brushing the
+            object does not).
+        posture: the motors that hold the planned grasp's value from the start (the SVH's thumb opposition and finger
+            spread, as in the physics execution of :mod:`synergrasp.sim.execute`); the others start open (at their
+            lower limits) and close. An opposed thumb stands in front of the object, not inside it.
+        preshape: overrides of the start posture: (motor name, fraction of its range from its lower limit) pairs.
     """
 
     plan: PlanSettings = field(default_factory=PlanSettings)
     arm: ArmControlSettings = field(default_factory=ArmControlSettings)
-    hand: HandControlSettings = field(default_factory=lambda: HandControlSettings(overshoot=0.0))
+    hand: HandControlSettings = field(default_factory=lambda: HandControlSettings(overshoot=0.6))
     threshold_fraction: float = 0.5
     close_time: float = 3.0
     ramp_fraction: float = 0.75
@@ -79,6 +84,8 @@ class ReachOptions:
     object_xy: tuple[float, float] = OBJECT_XY
     object_yaw: float = 0.0
     guarded: bool = True
+    guard_force: float = 2.0
+    posture: tuple[str, ...] = POSTURE_ACTUATORS["schunk_svh"]
     preshape: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
@@ -88,7 +95,7 @@ class ReachOptions:
                 raise InvalidParameterError(f"The 'preshape' fraction of motor {motor!r} must lie in [0, 1]. "
                                             f"Got {fraction!r} instead.")
         check_positive("ramp_fraction", self.ramp_fraction)
-        for name in ("close_time", "settle_time", "hold_time", "drop_tolerance"):
+        for name in ("close_time", "settle_time", "hold_time", "drop_tolerance", "guard_force"):
             check_positive(name, getattr(self, name), allow_zero=True)
 
 
@@ -223,14 +230,15 @@ def run_reach(scene: TableScene, networks: GraspNetworks, spec: str, grasp_type:
     if tuple(coupling.motor_names) != scene.motor_names:
         raise InvalidParameterError(f"The networks' hand motors {coupling.motor_names} are not the scene's "
                                     f"{scene.motor_names}.")
-    open_motors = approach_posture(coupling.motor_lower, coupling.motor_upper, coupling.motor_names, options.preshape)
+    open_motors = approach_posture(coupling.motor_lower, coupling.motor_upper, coupling.motor_names, options.preshape,
+                                   planned=prediction.motors, posture=options.posture)
     run.reset(open_motors, coupling.joints(open_motors))
     run.hold(*run.controller.kinematics.pose(run.q), options.settle_time)
     start_object = scene.object_pose(run.data)
     plan = plan_grasp(prediction, *start_object, *run.controller.kinematics.pose(run.q),
                       scene.robot.approach_axis, options.plan)
-    touching = lambda: scene.touching(run.data, scene.robot_geoms, scene.object_geoms)  # noqa: E731
-    tracking = max(run.follow(plan.reach), run.follow(plan.approach_path, until=touching if options.guarded else None))
+    pressing = lambda: scene.contact_force(run.data, scene.robot_geoms, scene.object_geoms) >= options.guard_force  # noqa: E731
+    tracking = max(run.follow(plan.reach), run.follow(plan.approach_path, until=pressing if options.guarded else None))
     palm = scene.palm_pose(run.data)
     grasp_pose = run.controller.kinematics.pose(run.q)  # where the arm holds the palm while the hand closes
     palm_error_m = float(np.linalg.norm(palm[0] - plan.palm_position))
@@ -243,7 +251,7 @@ def run_reach(scene: TableScene, networks: GraspNetworks, spec: str, grasp_type:
         synergies = networks.hand_synergies
         hand = SynergyHandController(synergies.mean_, synergies.components_, coupling.motor_lower,
                                      coupling.motor_upper, thresholds, plan.synergies, open_motors, options.hand)
-        state = hand.start()
+        state = hand.start(held=np.isin(coupling.motor_names, options.posture))
 
         def close(t: float) -> None:
             nonlocal state
@@ -273,16 +281,25 @@ def run_reach(scene: TableScene, networks: GraspNetworks, spec: str, grasp_type:
 
 
 def approach_posture(lower: np.ndarray, upper: np.ndarray, motor_names: tuple[str, ...],
-                     preshape: tuple[tuple[str, float], ...]) -> np.ndarray:
-    """The hand's motors (nu,) [rad] for reach and approach: each motor at ``lower`` (nu,) [rad] (the open hand)
-    but those named in ``preshape`` ((name, fraction) pairs), at ``lower + fraction (upper - lower)``."""
-    fractions = np.zeros(len(motor_names))
+                     preshape: tuple[tuple[str, float], ...], *, planned: np.ndarray | None = None,
+                     posture: tuple[str, ...] = ()) -> np.ndarray:
+    """The hand's motors (nu,) [rad] for reach and approach: each motor at ``lower`` (nu,) [rad] (the open hand), the
+    ``posture`` motors at their ``planned`` (nu,) [rad] value, and those named in ``preshape`` ((name, fraction)
+    pairs) at ``lower + fraction (upper - lower)``."""
+    lower = np.asarray(lower, dtype=np.float64)
+    upper = np.asarray(upper, dtype=np.float64)
+    motors = lower.copy()
+    for motor in posture if planned is not None else ():
+        if motor not in motor_names:
+            raise NotFoundError("hand motor", motor, motor_names)
+        k = motor_names.index(motor)
+        motors[k] = np.clip(planned[k], lower[k], upper[k])
     for motor, fraction in preshape:
         if motor not in motor_names:
             raise NotFoundError("hand motor", motor, motor_names)
-        fractions[motor_names.index(motor)] = fraction
-    lower = np.asarray(lower, dtype=np.float64)
-    return lower + fractions * (np.asarray(upper, dtype=np.float64) - lower)
+        k = motor_names.index(motor)
+        motors[k] = lower[k] + fraction * (upper[k] - lower[k])
+    return motors
 
 
 def reach_scene(spec: str, options: ReachOptions | None = None, robot: RobotModel | None = None) -> TableScene:

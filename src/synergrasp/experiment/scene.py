@@ -91,6 +91,17 @@ class TableScene:
         joined = (np.isin(g1, geoms_a) & np.isin(g2, geoms_b)) | (np.isin(g2, geoms_a) & np.isin(g1, geoms_b))
         return bool(np.any(joined))
 
+    def contact_force(self, data: mujoco.MjData, geoms_a: np.ndarray, geoms_b: np.ndarray) -> float:
+        """Sum [N] of the normal forces of the active contacts joining a geom of ``geoms_a`` to one of ``geoms_b``."""
+        g1, g2 = data.contact.geom1[:data.ncon], data.contact.geom2[:data.ncon]
+        joined = (np.isin(g1, geoms_a) & np.isin(g2, geoms_b)) | (np.isin(g2, geoms_a) & np.isin(g1, geoms_b))
+        wrench = np.zeros(6)
+        total = 0.0
+        for i in np.flatnonzero(joined):
+            mujoco.mj_contactForce(self.model, data, int(i), wrench)
+            total += abs(wrench[0])
+        return total
+
 
 def rest_height(obj: GraspObject) -> float:
     """Height [m] of the object's frame origin above a table it stands on upright (object z up)."""
