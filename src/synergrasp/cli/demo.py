@@ -10,9 +10,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "demo",
         help="run the papers' pipelines on the defaults into a folder, with report.html",
-        description="Paper 2 on the Barrett hand and the spray flask: generate -> learn (and the GMR baseline) -> "
-        "synthesize -> evaluate -> validate in physics -> figures and report.html. Re-running with the same --out "
-        "keeps the steps that finished.",
+        description="Paper 1 on the SCHUNK SVH and the KUKA LWR 4+: synthetic human demonstrations -> mapping onto "
+        "the robot (hand and arm synergies) -> the 50-network ensembles -> the 10 reach-to-grasps in MuJoCo. Paper 2 "
+        "on the Barrett hand and the spray flask: generate -> learn (and the GMR baseline) -> synthesize -> evaluate "
+        "-> validate in physics. Then figures, metrics.json and report.html. Re-running with the same --out keeps the "
+        "steps that finished.",
     )
     parser.add_argument("--out", default="synergrasp-demo", metavar="DIR", help="run folder (default synergrasp-demo)")
     parser.add_argument("--paper", type=int, choices=(1, 2), help="run one paper's pipeline only")
@@ -23,11 +25,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from synergrasp.pipeline import run_demo
+    from synergrasp.pipeline.paper1 import Paper1Settings
     from synergrasp.pipeline.paper2 import Paper2Settings
 
     def log(text: str) -> None:
         if not args.quiet:
             print(text, file=sys.stdout, flush=True)
 
-    run_demo(args.out, paper=args.paper, paper2=Paper2Settings(workers=args.workers), log=log)
+    run_demo(args.out, paper=args.paper, paper1=Paper1Settings(workers=args.workers),
+             paper2=Paper2Settings(workers=args.workers), log=log)
     return 0

@@ -18,6 +18,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--grasps", metavar="ROBOT_GRASPS.h5",
                         help="the robot grasp file the model was trained on (tells which objects were seen; "
                         "default: the default demonstration plan)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="processes the 20 runs are spread over (default: all cores)")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(handler=run_experiment_command)
@@ -34,7 +36,8 @@ def run_experiment_command(args: argparse.Namespace) -> int:
 
         specs = list(read_robot_grasps(args.grasps).columns["object_spec"])
     with Progress("experiment", 2 * len(PAPER1_GRASPS), quiet=args.quiet or args.json) as bar:
-        result = run_experiment(networks, PAPER1_GRASPS, database_specs=specs, progress=bar.set)
+        result = run_experiment(networks, PAPER1_GRASPS, database_specs=specs, progress=bar.set,
+                                workers=args.workers)
     if args.json:
         print_json(result.to_dict())
         return 0

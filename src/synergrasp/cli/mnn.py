@@ -51,7 +51,9 @@ def run_train(args: argparse.Namespace) -> int:
                                     held_out_fraction=args.held_out, random_state=args.seed,
                                     activation=args.activation)
     write_mnn(args.out, networks)
-    summary = {"out": args.out, "networks": args.nets, "training_rows": len(grasps) - len(networks.held_out.features),
+    usable = len(grasps.held())  # rows whose placed grasp held in physics: the only ones trained on or held out
+    summary = {"out": args.out, "networks": args.nets, "training_rows": usable - len(networks.held_out.features),
+               "rows_not_holding": len(grasps) - usable,
                "held_out_objects": sorted(set(networks.held_out.object_spec))}
     for name, ensemble in (("hand", networks.hand), ("arm", networks.arm)):
         summary[f"epochs_{name}"] = ensemble.epochs_
@@ -61,7 +63,8 @@ def run_train(args: argparse.Namespace) -> int:
         print_json(summary)
     else:
         print(f"{args.nets} hand and {args.nets} arm networks trained on {summary['training_rows']} grasps "
-              f"({len(summary['held_out_objects'])} objects held out) -> {args.out}")
+              f"({len(summary['held_out_objects'])} objects held out; {summary['rows_not_holding']} grasps left out "
+              f"that do not hold in physics) -> {args.out}")
     return 0
 
 

@@ -145,7 +145,11 @@ class HeldOut:
 
 @dataclass(frozen=True)
 class GraspNetworks:
-    """The trained hand and arm ensembles with what a prediction needs (synergy bases, coupling, robot names)."""
+    """The trained hand and arm ensembles with what a prediction needs (synergy bases, coupling, robot names).
+
+    ``training_objects``: the specs of the objects the networks were trained on (sorted, unique); empty when not
+    known (model files written before they were stored).
+    """
 
     hand: EnsembleRegressor
     arm: EnsembleRegressor
@@ -155,6 +159,7 @@ class GraspNetworks:
     held_out: HeldOut
     hand_name: str
     arm_name: str
+    training_objects: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -215,8 +220,11 @@ def train_grasp_networks(grasps: RobotGrasps, hand: RobotModel, n_networks: int 
                          activation: str = "tansig", hidden: Sequence[int] = (10, 10)) -> GraspNetworks:
     """Train the hand and arm ensembles on a robot grasp database, its held-out objects left out.
 
-    ``hand`` is the loaded robot hand the database was mapped onto (its coupling goes into the result).
+    Only the rows whose placed grasp held in physics are used (``RobotGrasps.held``): a grasp the robot hand cannot
+    execute is no example to learn from. ``hand`` is the loaded robot hand the database was mapped onto (its coupling
+    goes into the result).
     """
+    grasps = grasps.held()
     features = grasp_features(grasps)
     specs, families = grasps.columns["object_spec"], grasps.columns["object_family"]
     held = set(held_out_objects(specs, families, features, held_out_fraction, random_state))
@@ -235,8 +243,10 @@ def train_grasp_networks(grasps: RobotGrasps, hand: RobotModel, n_networks: int 
                                                     if k.startswith("arm_synergy_")})
     held_out = HeldOut(tuple(s for s, t in zip(specs, test) if t), features[test], targets["hand"][test],
                        targets["arm"][test])
+    training = tuple(sorted({s for s, t in zip(specs, test) if not t}))
     return GraspNetworks(ensembles["hand"], ensembles["arm"], hand_synergies, arm_synergies,
-                         HandCoupling.from_robot(hand), held_out, str(attrs.get("hand", "")), str(attrs.get("arm", "")))
+                         HandCoupling.from_robot(hand), held_out, str(attrs.get("hand", "")), str(attrs.get("arm", "")),
+                         training)
 
 
 def evaluate_grasp_networks(networks: GraspNetworks) -> NetworkEvaluation:

@@ -2,19 +2,29 @@
 objects inside the training set and some never seen, each run with the synergy-space hand control and again closing
 straight to the networks' target (no correction).
 
-Whether an object was seen in training: the model file stores its held-out objects but not its training objects, so
-they come from the robot grasp database the model was trained on when it is given, else from the default synthetic
-demonstration plan (:func:`synergrasp.demonstration.synthetic.demonstration_plan`, what ``synergrasp demonstrate``
-records), less the model's held-out objects. Objects are compared by their network inputs (sizes), not by spelling.
+Whether an object was seen in training: the model file stores its training objects (files written before it did
+not: then they come from the robot grasp database the model was trained on when it is given, else from the default
+synthetic demonstration plan (:func:`synergrasp.demonstration.synthetic.demonstration_plan`, what
+``synergrasp demonstrate`` records), less the model's held-out objects). Objects are compared by their network
+inputs (sizes), not by spelling.
+
+The runs are independent: ``run_experiment(..., workers=N)`` spreads them over N processes, each building its own
+MuJoCo scene from the object spec (MuJoCo objects do not pickle); the physics is deterministic, so the records are
+those of a run in one process, in the input order.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import multiprocessing
+import os
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
+from synergrasp._validation import check_int
 from synergrasp.ensemble.grasp_networks import GraspNetworks, spec_features
 from synergrasp.experiment.reach import ReachOptions, ReachResult, reach_scene, run_reach
 
@@ -81,8 +91,11 @@ class ExperimentResult:
 
 
 def training_objects(networks: GraspNetworks, database_specs: Sequence[str] | None = None) -> tuple[str, ...]:
-    """The object specs the networks were trained on: ``database_specs`` (the robot grasp database's
-    ``object_spec`` column; default: the default demonstration plan's objects) less the model's held-out objects."""
+    """The object specs the networks were trained on: those the model stores; for a model that stores none,
+    ``database_specs`` (the robot grasp database's ``object_spec`` column; default: the default demonstration plan's
+    objects) less the model's held-out objects."""
+    if networks.training_objects:
+        return tuple(sorted(set(networks.training_objects)))
     if database_specs is None:
         from synergrasp.demonstration.synthetic import demonstration_plan
 
@@ -101,23 +114,70 @@ def seen_in_training(spec: str, training: Sequence[str]) -> bool:
                for s in training)
 
 
+_WORKER: dict = {}
+
+
+def _init_worker(networks: GraspNetworks, options: ReachOptions) -> None:
+    """What every run of a worker process shares: the networks and the options."""
+    _WORKER.update(networks=networks, options=options)
+
+
+def _run_one(spec: str, grasp_type: str, correction: bool, render: Path | None) -> ReachResult:
+    """One reach-to-grasp in this process (its scene built here), rendered at the end to ``render`` if given."""
+    options = _WORKER["options"]
+    return run_reach(reach_scene(spec, options), _WORKER["networks"], spec, grasp_type, correction=correction,
+                     options=options, render=render)
+
+
 def run_experiment(networks: GraspNetworks, grasps: Sequence[tuple[str, str]] = PAPER1_GRASPS, *,
                    database_specs: Sequence[str] | None = None, options: ReachOptions | None = None,
-                   progress: Callable[[int], None] | None = None) -> ExperimentResult:
-    """Run every (spec, grasp type) of ``grasps`` with and without correction; ``progress(k)`` after each run."""
+                   progress: Callable[[int], None] | None = None, workers: int | None = 1,
+                   renders: Mapping[int, str | Path] | None = None) -> ExperimentResult:
+    """Run every (spec, grasp type) of ``grasps`` with and without correction.
+
+    Args:
+        networks: the trained networks; database_specs: see :func:`training_objects`.
+        options: how each reach runs (default :class:`ReachOptions`()).
+        progress: called as ``progress(k)`` after each finished run (k of ``2 * len(grasps)``).
+        workers: processes the runs are spread over (None: all cores; 1 runs here).
+        renders: grasp index -> PNG path: the final state of that grasp's run with correction (after the hold) is
+            rendered there.
+    """
     options = options or ReachOptions()
+    workers = (os.cpu_count() or 1) if workers is None else check_int("workers", workers, minimum=1)
+    renders = {check_int("renders", k, minimum=0, maximum=max(len(grasps) - 1, 0)): Path(v)
+               for k, v in (renders or {}).items()}
     training = training_objects(networks, database_specs)
+    runs = [(spec, grasp_type, correction, renders.get(k) if correction else None)
+            for k, (spec, grasp_type) in enumerate(grasps) for correction in (True, False)]
+    results: list[ReachResult | None] = [None] * len(runs)
+    if workers == 1 or len(runs) <= 1:
+        _init_worker(networks, options)
+        try:
+            for i, run in enumerate(runs):
+                results[i] = _run_one(*run)
+                if progress is not None:
+                    progress(i + 1)
+        finally:
+            _WORKER.clear()
+    else:
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=min(workers, len(runs)), mp_context=context,
+                                 initializer=_init_worker, initargs=(networks, options)) as pool:
+            futures = {pool.submit(_run_one, *run): i for i, run in enumerate(runs)}
+            try:
+                for done, future in enumerate(as_completed(futures), start=1):
+                    results[futures[future]] = future.result()
+                    if progress is not None:
+                        progress(done)
+            except BaseException:
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
     records = []
-    done = 0
-    for spec, grasp_type in grasps:
-        scene = reach_scene(spec, options)
-        runs: dict[bool, ReachResult] = {}
-        for correction in (True, False):
-            runs[correction] = run_reach(scene, networks, spec, grasp_type, correction=correction, options=options)
-            done += 1
-            if progress is not None:
-                progress(done)
-        records.append(ExperimentGrasp(spec, grasp_type, seen_in_training(spec, training), runs[True].palm_error_m,
-                                       runs[True].palm_error_rad, runs[True].success, runs[False].success,
-                                       runs[True].object_rise, runs[False].object_rise))
+    for k, (spec, grasp_type) in enumerate(grasps):
+        with_correction, without = results[2 * k], results[2 * k + 1]
+        records.append(ExperimentGrasp(spec, grasp_type, seen_in_training(spec, training),
+                                       with_correction.palm_error_m, with_correction.palm_error_rad,
+                                       with_correction.success, without.success, with_correction.object_rise,
+                                       without.object_rise))
     return ExperimentResult(tuple(records))

@@ -9,6 +9,7 @@ attrs ``format = "synergrasp.mnn"``, ``version = 1``, ``hand``, ``arm``, ``featu
 | ``arm_synergy`` | the Cartesian arm synergies (``position_/orientation_{mean, components, variance_ratio}``, ``orientation_reference`` (4,)) |
 | ``hand_coupling`` | ``motor_names``, ``joint_names``, ``motor_to_actuated``, ``coupling``, ``offset``, ``motor_lower``, ``motor_upper`` |
 | ``held_out`` | the objects kept out of training: ``object_spec``, ``features`` (n, 4), ``hand`` (n, 3), ``arm`` (n, 2) |
+| ``training`` | ``object_spec``: the specs of the objects trained on (sorted, unique); optional: older files lack it |
 """
 
 from __future__ import annotations
@@ -65,6 +66,7 @@ def write_mnn(path: str | os.PathLike[str], networks: GraspNetworks) -> None:
         write_strings(group, "object_spec", networks.held_out.object_spec)
         for name in ("features", "hand", "arm"):
             group.create_dataset(name, data=getattr(networks.held_out, name))
+        write_strings(handle.create_group("training"), "object_spec", networks.training_objects)
 
 
 def read_mnn(path: str | os.PathLike[str]) -> GraspNetworks:
@@ -126,7 +128,8 @@ def _read(handle: h5py.File) -> GraspNetworks:
     if (held["features"].shape, held["hand"].shape, held["arm"].shape) != (
             (n, len(FEATURE_NAMES)), (n, len(HAND_OUTPUT_NAMES)), (n, len(ARM_OUTPUT_NAMES))):
         raise InvalidParameterError("held_out arrays have inconsistent shapes")
+    training = read_strings(_group(handle, "training")["object_spec"]) if "training" in handle else ()
     return GraspNetworks(ensembles["hand_network"], ensembles["arm_network"], hand_synergies,
                          CartesianSynergies.from_arrays(arm_arrays), coupling,
                          HeldOut(held["object_spec"], held["features"], held["hand"], held["arm"]),
-                         str(read_attr(handle, "hand")), str(read_attr(handle, "arm")))
+                         str(read_attr(handle, "hand")), str(read_attr(handle, "arm")), training)

@@ -1,10 +1,13 @@
-"""Paper 1's figures (matplotlib): figure 3, the MSE of each network of the ensembles and of their average.
+"""Paper 1's figures (matplotlib): figure 3, the MSE of each network of the ensembles and of their average, and the
+errors of the human-to-robot mapping.
 
 Every ``*_figure`` function takes computed results and returns a :class:`matplotlib.figure.Figure` (no pyplot
 state); write it with :func:`synergrasp.report.figures.save_figure`.
 """
 
 from __future__ import annotations
+
+from collections.abc import Mapping
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -36,4 +39,35 @@ def network_mse_figure(evaluation: NetworkEvaluation, figsize: tuple[float, floa
         ax.legend(fontsize=8)
     figure.suptitle(f"Multiple neural networks: {evaluation.n_rows} held-out grasps of {len(evaluation.objects)} "
                     "objects never seen in training")
+    return figure
+
+
+_MAPPING_PANELS = (
+    ("fingertips: mean distance to the human targets [mm]", 1000.0,
+     (("motor CLIK", "fingertip_error"), ("synergy CLIK", "synergy_fingertip_error"))),
+    ("arm: elbow against the human elbow [mm]", 1000.0,
+     (("direct", "elbow_error_direct"), ("human-like", "elbow_error_human_like"))),
+    ("arm: swivel angle error [deg]", float(np.rad2deg(1.0)),
+     (("direct", "swivel_error_direct"), ("human-like", "swivel_error_human_like"))),
+)
+"""(title, scale from the column's unit to the shown one, ((label, robot grasp column), ...)) per panel."""
+
+
+def mapping_error_figure(columns: Mapping[str, np.ndarray], figsize: tuple[float, float] = (10.0, 3.6)) -> Figure:
+    """The human-to-robot mapping's errors per demonstration (box plots, points on top): the fingertip distance of
+    the motor-space and the synergy-space CLIK, and the arm's elbow and swivel errors of the direct and the
+    human-like mapping. ``columns``: a robot grasp database's columns (``RobotGrasps.columns``), per-row errors
+    (N,) [m] or [rad]."""
+    figure = Figure(figsize=figsize, layout="constrained")
+    axes = figure.subplots(1, len(_MAPPING_PANELS))
+    for ax, (title, scale, series) in zip(axes, _MAPPING_PANELS):
+        values = [scale * np.asarray(columns[name], dtype=np.float64) for _, name in series]
+        ax.boxplot(values, showfliers=False)
+        for k, v in enumerate(values, start=1):
+            jitter = np.linspace(-0.12, 0.12, len(v)) if len(v) > 1 else np.zeros(len(v))
+            ax.plot(k + jitter, v, ".", color=_NETWORK_COLOUR, alpha=0.6, markersize=4)
+        ax.set_xticks(range(1, len(series) + 1), [label for label, _ in series])
+        ax.set_title(title, fontsize=9)
+        ax.set_ylim(bottom=0.0)
+    figure.suptitle(f"Mapping {len(values[0])} human demonstrations onto the SVH and the LWR")
     return figure

@@ -1,0 +1,126 @@
+"""Paper 1's demo pipeline on a tiny run: metrics that agree with the files, resumed runs that redo nothing, the
+parallel experiment equal to the serial one, and the training objects stored in the model file."""
+
+from __future__ import annotations
+
+import base64
+import json
+import re
+
+import h5py
+import numpy as np
+import pytest
+
+from synergrasp.ensemble import evaluate_grasp_networks
+from synergrasp.experiment import ReachOptions, run_experiment, training_objects
+from synergrasp.io.mnn import read_mnn, write_mnn
+from synergrasp.io.robot_grasps import read_robot_grasps
+from synergrasp.pipeline import Paper1Settings, run_demo
+
+GRASPS = (("cylinder:diameter=0.0372,height=0.233194", "precision"), ("sphere:diameter=0.0615", "power"))
+TINY = Paper1Settings(subjects=2, demonstrations=10, networks=4, grasps=GRASPS,
+                      reach=ReachOptions(close_time=1.0, hold_time=0.3), workers=2)
+PAPER2_FILES = ("grasps.h5", "model.h5", "gmr_model.h5", "synth.h5", "gmr_synth.h5", "grasps_physics.h5")
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo1")
+    lines: list[str] = []
+    metrics = run_demo(out, paper=1, paper1=TINY, log=lines.append)
+    return out, metrics, lines
+
+
+@pytest.mark.slow
+def test_metrics_agree_with_the_files(run):
+    out, metrics, _ = run
+    p1 = json.loads((out / "metrics.json").read_text())["paper1"]
+    assert p1 == json.loads(json.dumps(metrics["paper1"], default=float))
+    grasps = read_robot_grasps(out / "robot_grasps.h5")
+    assert p1["demonstrations"]["count"] == len(grasps) == 10
+    assert sum(p1["demonstrations"]["families"].values()) == 10
+    mapping = p1["mapping"]
+    assert mapping["fingertip_error_m"]["synergy_clik"]["mean"] == pytest.approx(
+        np.mean(grasps.columns["synergy_fingertip_error"]))
+    assert mapping["arm"]["human_like"]["elbow_error"]["max"] == pytest.approx(
+        np.max(grasps.columns["elbow_error_human_like"]))
+    assert mapping["hand_synergy_variance_ratio"] == pytest.approx(
+        grasps.attrs["hand_synergy_explained_variance_ratio"])
+    evaluation = evaluate_grasp_networks(read_mnn(out / "mnn.h5"))
+    assert p1["networks"]["networks"] == 4
+    assert p1["networks"]["hand"]["mse_individual"] == pytest.approx(evaluation.mse_individual_hand)
+    assert p1["networks"]["arm"]["ratio_best_network_to_ensemble"] == pytest.approx(evaluation.ratio_arm)
+    records = json.loads((out / "experiment.json").read_text())
+    assert [(g["object"], g["grasp"]) for g in records["grasps"]] == list(GRASPS)
+    assert p1["experiment"]["success_rate"] == pytest.approx(np.mean([g["success"] for g in records["grasps"]]))
+    assert p1["experiment"]["success_rate_without_correction"] == pytest.approx(
+        np.mean([g["success_without_correction"] for g in records["grasps"]]))
+
+
+@pytest.mark.slow
+def test_report_has_the_paper1_section_and_no_paper2_files(run):
+    out, metrics, _ = run
+    assert "paper2" not in metrics and "robots" not in metrics
+    assert not any((out / name).exists() for name in PAPER2_FILES)
+    html = (out / "report.html").read_text()
+    assert "Paper 1: Learning Grasps in a Synergy-based Framework" in html and "Paper 2" not in html
+    assert ">38<" in html  # the paper's number of demonstrations stands beside ours
+    images = re.findall(r'src="data:image/png;base64,([^"]+)"', html)
+    # fig. 3, the mapping errors, and the renders of a precision grasp (the cylinder) and of a sphere grasp
+    assert len(images) == 4
+    assert all(base64.b64decode(data)[:8] == b"\x89PNG\r\n\x1a\n" for data in images)
+    assert {p.name for p in (out / "figures").iterdir()} == {
+        "paper1_fig3_networks.png", "paper1_mapping_errors.png", "paper1_fig4_precision_grasp.png",
+        "paper1_fig6_sphere_grasp.png"}
+
+
+@pytest.mark.slow
+def test_a_second_run_keeps_every_step(run):
+    out, metrics, _ = run
+    files = [p for p in out.rglob("*") if p.is_file() and p.name not in ("metrics.json", "report.html")]
+    before = {p: p.stat().st_mtime_ns for p in files}
+    lines: list[str] = []
+    again = run_demo(out, paper=1, paper1=TINY, log=lines.append)
+    assert {p: p.stat().st_mtime_ns for p in files} == before
+    assert sum("kept" in line for line in lines) == 4  # demonstrate, map, networks, experiment
+    assert again["paper1"]["experiment"] == metrics["paper1"]["experiment"]
+
+
+@pytest.mark.slow
+def test_parallel_experiment_equals_the_serial_one(run):
+    out, _, _ = run
+    networks = read_mnn(out / "mnn.h5")
+    serial = run_experiment(networks, GRASPS, options=TINY.reach, workers=1)
+    recorded = json.loads((out / "experiment.json").read_text())  # written by 2 worker processes
+    # the same outcomes in the same order; the distances to 1 mm (the workers' numerics differ in the last bits, e.g.
+    # BLAS threads, and contact dynamics carry that into the sub-micrometre rise of an object left on the table)
+    expected = serial.to_dict()
+    assert [{k: v for k, v in g.items() if not isinstance(v, float)} for g in expected["grasps"]] == \
+        [{k: v for k, v in g.items() if not isinstance(v, float)} for g in recorded["grasps"]]
+    for mine, theirs in zip(expected["grasps"], recorded["grasps"]):
+        for key, value in mine.items():
+            if isinstance(value, float):
+                assert theirs[key] == pytest.approx(value, abs=1e-3), key
+
+
+def test_training_objects_round_trip_through_the_model_file(tmp_path):
+    from _mnn_data import synthetic_robot_grasps
+
+    from synergrasp.ensemble import train_grasp_networks
+    from synergrasp.robots import load_robot
+
+    grasps = synthetic_robot_grasps()
+    networks = train_grasp_networks(grasps, load_robot("schunk_svh"), 2)
+    specs = grasps.columns["object_spec"]
+    held = set(networks.held_out.object_spec)
+    assert networks.training_objects == tuple(sorted(set(specs) - held))
+    path = tmp_path / "mnn.h5"
+    write_mnn(path, networks)
+    assert read_mnn(path).training_objects == networks.training_objects
+    # the stored objects decide what was seen, over the database given
+    assert training_objects(read_mnn(path), ["sphere:diameter=0.05"]) == networks.training_objects
+    with h5py.File(path, "a") as handle:  # a file written before the training objects were stored
+        del handle["training"]
+    old = read_mnn(path)
+    assert old.training_objects == ()
+    assert training_objects(old, specs) == networks.training_objects
