@@ -118,13 +118,14 @@ def test_seen_objects_compare_sizes_and_leave_held_out_objects_out(networks):
 
 @pytest.mark.slow
 def test_one_reach_and_the_experiment_record(networks):
-    options = ReachOptions(hold_time=0.3)
+    # unguarded: the approach runs to its end, ``overreach`` past the plan (the synthetic networks' grasp comes from
+    # below, through the table: a guarded approach stops on the table, where the pressed hand turns)
+    options = ReachOptions(hold_time=0.3, guarded=False)
     spec, grasp = "sphere:diameter=0.06", "power"
     scene = reach_scene(spec, options)
     result = run_reach(scene, networks, spec, grasp, options=options)
     assert result.palm_error_rad < 0.05 and result.tracking_error_m >= 0
-    # stopped on contact, at worst at the approach path's end past the plan
-    assert result.palm_error_m < max(options.plan.approach_distance, options.plan.overreach) + 1e-3
+    assert result.palm_error_m == pytest.approx(options.plan.overreach, abs=5e-3)
     assert result.success == (result.object_rise >= options.plan.lift - options.drop_tolerance)
     assert result.motors.shape == result.target_motors.shape == (9,)
     experiment = run_experiment(networks, [(spec, grasp)], options=options)

@@ -62,10 +62,10 @@ class ReachOptions:
         hold_time: time the lifted object is held [s].
         drop_tolerance: how much less than ``lift`` the object may have risen at the end [m].
         object_xy: (2,) [m] the object's place on the table; object_yaw: its turn about z [rad].
-        guarded: the approach stops where the hand first presses on the object with ``guard_force`` (the LWR
-            senses the contact through its joint torque sensors), instead of pushing on to the planned pose.
-        guard_force: [N] total hand-object normal force that stops a guarded approach (a finger brushing the
-            object does not).
+        guarded: the approach stops where the hand first presses on the object or the table with ``guard_force``
+            (the LWR senses the contact through its joint torque sensors), instead of pushing on to the planned pose.
+        guard_force: [N] total normal force of the hand on the object and the table that stops a guarded approach
+            (a finger brushing the object does not).
         posture: the motors that hold the planned grasp's value from the start (the SVH's thumb opposition and finger
             spread, as in the physics execution of :mod:`synergrasp.sim.execute`); the others start open (at their
             lower limits) and close. An opposed thumb stands in front of the object, not inside it.
@@ -237,7 +237,8 @@ def run_reach(scene: TableScene, networks: GraspNetworks, spec: str, grasp_type:
     start_object = scene.object_pose(run.data)
     plan = plan_grasp(prediction, *start_object, *run.controller.kinematics.pose(run.q),
                       scene.robot.approach_axis, options.plan)
-    pressing = lambda: scene.contact_force(run.data, scene.robot_geoms, scene.object_geoms) >= options.guard_force  # noqa: E731
+    obstacles = np.append(scene.object_geoms, scene.table_geom)
+    pressing = lambda: scene.contact_force(run.data, scene.robot_geoms, obstacles) >= options.guard_force  # noqa: E731
     tracking = max(run.follow(plan.reach), run.follow(plan.approach_path, until=pressing if options.guarded else None))
     palm = scene.palm_pose(run.data)
     grasp_pose = run.controller.kinematics.pose(run.q)  # where the arm holds the palm while the hand closes

@@ -132,17 +132,19 @@ def _rotation_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def back_off(hand: RobotModel, obj: SignedDistanceObject, position: np.ndarray, rotation: np.ndarray,
-             actuated: np.ndarray, clearance: float = DEFAULT_CLEARANCE) -> tuple[np.ndarray, np.ndarray]:
+             actuated: np.ndarray, clearance: float = DEFAULT_CLEARANCE, spacing: float = SAMPLE_SPACING
+             ) -> tuple[np.ndarray, np.ndarray]:
     """Move hands back along their approach axes until every surface sample is ``clearance`` from the object.
 
     Args:
         position: (B, 3) [m], rotation (B, 3, 3): root poses ``T_object_root``; actuated (B, na) [rad] (held).
         clearance: [m] the least signed distance of the hand's surface samples at the end.
+        spacing: [m] spacing of the surface samples (a point of the hand may be up to about half of it closer).
 
     Returns:
         the backed-off positions (B, 3) [m] and the distance moved (B,) [m] (0 where already clear).
     """
-    samples = hand_surface_points(hand, SAMPLE_SPACING)
+    samples = hand_surface_points(hand, spacing)
     poses = body_poses(hand, hand.joints_from_actuated(actuated))
     body_position = np.einsum("bij,bnj->bni", rotation, poses.position)
     body_rotation = np.einsum("bij,bnjk->bnik", rotation, poses.rotation)

@@ -115,7 +115,9 @@ def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str
     mapped_R = R_palm @ R_SVHPALM_HUMANPALM.T
     mapped_p, mapped_R = canonical_azimuth(recording.object_family, recording.grasp_type, recording.palm_position,
                                            mapped_R)
-    placed = place_grasps(hand, recording.object_spec, mapped_p, mapped_R, motors_fit.actuated, workers=workers)
+    placed = place_grasps(hand, recording.object_spec, mapped_p, mapped_R, motors_fit.actuated,
+                          groups=tuple(f"{f}/{t}" for f, t in zip(recording.object_family, recording.grasp_type)),
+                          workers=workers)
     held = placed.held
     if np.count_nonzero(held) < HAND_SYNERGIES + 1:
         raise FileFormatError(f"{directory}: only {np.count_nonzero(held)} of {n} mapped grasps hold in physics; "

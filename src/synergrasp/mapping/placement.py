@@ -9,17 +9,19 @@ contact itself, as the generator does (:mod:`synergrasp.generate.closing`):
 
 1. *Candidates* per grasp: the palm moved proximally along its distal axis by each of ``shifts`` (the object then
    sits nearer the finger bases, or the fingertips) and toward its ulnar side by each of ``radial_shifts`` (the
-   object nearer the thumb), and the thumb opposition at the CLIK value and at each of ``oppositions`` (fractions
-   of its range); the other posture motor (finger spread) is the CLIK value.
+   object nearer the thumb), and the thumb opposition at each of ``oppositions`` (fractions of its range); the
+   other posture motor (finger spread) is the CLIK value.
 2. Each candidate opens its closing motors, backs off until the hand is clear of the object, approaches along its
    approach axis until the first contact and closes each finger until it touches (batched over the candidates).
-3. In order of preference (the smallest palm move, then the opposition nearest the CLIK value), candidates that do not
+3. In order of preference (the smallest palm move, then the opposition nearest the CLIK one), candidates that do not
    start inside the object are executed in MuJoCo (:class:`synergrasp.sim.validate.GraspTester`: force-limited
    closing from the candidate's posture; with ``table``, the object stands free on a table, which stops fingers
    closing below it, and the test is a 10 cm lift, as in paper 1's experiment; else the object is held while the
    hand closes and the test is the 6-direction gravity test), up to the first that holds.
 4. The kept grasp is that one, with the hand posture MuJoCo closed it to; when none holds, the candidate of largest
    Ferrari-Canny epsilon with its geometric closing (``held`` False).
+5. Over a batch with groups (:func:`place_grasps`, e.g. family and grasp type), grasps that held with another
+   candidate than their group's most frequent one try that one first again: similar objects get similar grasps.
 
 Frames: palm poses are ``T_object_palm`` (the hand's palm site), the object's frame z up.
 """
@@ -27,6 +29,7 @@ Frames: palm poses are ``T_object_palm`` (the hand's palm site), the object's fr
 from __future__ import annotations
 
 import multiprocessing
+from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 
@@ -48,9 +51,11 @@ DEFAULT_SHIFTS = (0.0, 0.015, 0.03, 0.045)
 """[m] proximal moves of the palm along its distal axis tried for each grasp."""
 DEFAULT_RADIAL_SHIFTS = (0.0, 0.02)
 """[m] moves of the palm toward its ulnar side tried for each grasp (the object toward the thumb)."""
-DEFAULT_OPPOSITIONS = (0.5, 1.0)
-"""Thumb opposition values tried besides the CLIK one, as fractions of its range."""
+DEFAULT_OPPOSITIONS = (0.0, 0.5, 1.0)
+"""Thumb opposition values tried, as fractions of its range (the one nearest the CLIK value first)."""
 THUMB_OPPOSITION = "thumb_opposition"
+BACK_OFF_SPACING = 0.006
+"""[m] surface sample spacing of the back-off (the approach that follows closes what it leaves)."""
 
 
 @dataclass(frozen=True)
@@ -89,13 +94,16 @@ def _palm_in_root(hand: RobotModel) -> tuple[np.ndarray, np.ndarray]:
 def place_grasp(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rotation: np.ndarray,
                 actuated: np.ndarray, *, shifts: tuple[float, ...] = DEFAULT_SHIFTS,
                 radial_shifts: tuple[float, ...] = DEFAULT_RADIAL_SHIFTS,
-                oppositions: tuple[float, ...] = DEFAULT_OPPOSITIONS, table: bool = True) -> dict[str, object]:
+                oppositions: tuple[float, ...] = DEFAULT_OPPOSITIONS, table: bool = True,
+                first: tuple[float, float, int] | None = None) -> dict[str, object]:
     """Place one grasp (see the module docstring) of object ``spec``.
 
     Args:
         palm_position: (3,) [m], palm_rotation: (3, 3): the mapped ``T_object_palm``.
         actuated: (na,) [rad] the mapped (CLIK) actuated coordinates.
         table: the object stands on a table (at its lowest point): the physics test is a lift from it.
+        first: the candidate to run first, as a ``choice`` this function returns (its other candidates follow in
+            their usual order).
 
     Returns:
         the fields of one :class:`Placement` row, by name.
@@ -107,17 +115,19 @@ def place_grasp(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rot
     thumb = hand.actuated_names.index(THUMB_OPPOSITION) if THUMB_OPPOSITION in hand.actuated_names else None
     start = open_hand(hand).copy()
     start[posture] = actuated[posture]
-    choices = [float(actuated[thumb])] if thumb is not None else [0.0]
+    mapped = float(actuated[thumb]) if thumb is not None else 0.0
+    choices = [mapped]
     if thumb is not None:
         low, high = hand.actuated_lower[thumb], hand.actuated_upper[thumb]
-        choices += [low + f * (high - low) for f in oppositions]
-    # candidates in order of preference: nearest the demonstration first
-    grid = sorted(((s, u, o) for s in shifts for u in radial_shifts for o in choices),
-                  key=lambda c: (np.hypot(c[0], c[1]), abs(c[2] - choices[0])))
+        choices = [low + f * (high - low) for f in oppositions]
+    # candidates (proximal shift, ulnar shift, opposition choice) in order of preference: nearest the demonstration
+    # first, ``first`` before all
+    grid = sorted(((s, u, k) for s in shifts for u in radial_shifts for k in range(len(choices))),
+                  key=lambda c: (c != first, np.hypot(c[0], c[1]), abs(choices[c[2]] - mapped)))
     count = len(grid)
     opened = np.repeat(start[None], count, axis=0)
     if thumb is not None:
-        opened[:, thumb] = [o for *_, o in grid]
+        opened[:, thumb] = [choices[k] for *_, k in grid]
     shift = np.array([c[:2] for c in grid])
     p_root_palm, R_root_palm = _palm_in_root(hand)
     R_palm = np.repeat(np.asarray(palm_rotation, dtype=np.float64)[None], count, axis=0)
@@ -125,7 +135,7 @@ def place_grasp(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rot
               + shift[:, 1, None] * R_palm[:, :, 1])
     rotation = R_palm @ R_root_palm.T
     position = p_palm - rotation @ p_root_palm
-    backed, _ = back_off(hand, cached, position, rotation, opened, DEFAULT_CLEARANCE)
+    backed, _ = back_off(hand, cached, position, rotation, opened, DEFAULT_CLEARANCE, BACK_OFF_SPACING)
     aim = np.broadcast_to(np.asarray(obj.center_of_mass, dtype=np.float64), (count, 3))
     stopped, witness = approach(problem, Trials(backed, rotation, opened, aim))
     closed, _ = close(problem, stopped, rotation, opened, witness)
@@ -152,7 +162,7 @@ def place_grasp(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rot
             "actuated": hand.actuated_from_joints(joints), "joints": joints, "held": held,
             "epsilon": float(checks.epsilon[best]), "shift": shift[best],
             "opposition": float(opened[best, thumb]) if thumb is not None else 0.0,
-            "move": float(np.linalg.norm(palm - palm_position)), "tried": tried}
+            "move": float(np.linalg.norm(palm - palm_position)), "tried": tried, "choice": grid[best]}
 
 
 def _posture_names(hand: RobotModel) -> tuple[str, ...]:
@@ -166,16 +176,23 @@ _HAND: dict[str, RobotModel] = {}
 
 
 def _place_row(hand_name: str, spec: str, palm_position: np.ndarray, palm_rotation: np.ndarray,
-               actuated: np.ndarray, table: bool) -> dict[str, object]:
+               actuated: np.ndarray, table: bool, first: tuple | None = None) -> dict[str, object]:
     hand = _HAND.get(hand_name)
     if hand is None:
         hand = _HAND[hand_name] = load_robot(hand_name)
-    return place_grasp(hand, spec, palm_position, palm_rotation, actuated, table=table)
+    return place_grasp(hand, spec, palm_position, palm_rotation, actuated, table=table, first=first)
 
 
 def place_grasps(hand_name: str, specs: tuple[str, ...], palm_position: np.ndarray, palm_rotation: np.ndarray,
-                 actuated: np.ndarray, *, table: bool = True, workers: int = 1) -> Placement:
+                 actuated: np.ndarray, *, groups: tuple[str, ...] | None = None, table: bool = True,
+                 workers: int = 1) -> Placement:
     """Place N mapped grasps (:func:`place_grasp`), over ``workers`` processes.
+
+    With ``groups`` (N,) (e.g. family and grasp type), a second pass makes each group consistent: a grasp that held
+    with another candidate than its group's most frequent kept one (same palm move, same opposition choice) is placed
+    again with that candidate first, and keeps it if it holds. Similar objects then get similar robot grasps, which
+    the synergies and the networks can learn; the first pass alone keeps, per grasp, the candidate nearest the
+    demonstration.
 
     Args:
         hand_name: built-in hand (or MJCF path) the grasps are of.
@@ -183,13 +200,27 @@ def place_grasps(hand_name: str, specs: tuple[str, ...], palm_position: np.ndarr
     """
     workers = check_int("workers", workers, minimum=1)
     args = [(hand_name, s, p, R, a, table) for s, p, R, a in zip(specs, palm_position, palm_rotation, actuated)]
-    if workers == 1 or len(args) <= 1:
-        rows = [_place_row(*a) for a in args]
-    else:
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(workers, len(args)), mp_context=context) as pool:
-            rows = list(pool.map(_place_row, *zip(*args)))
+    rows = _run_rows(args, [None] * len(args), workers)
+    if groups is not None:
+        modal = {}
+        for group in set(groups):
+            kept = [row["choice"] for row, g in zip(rows, groups) if g == group and row["held"]]
+            if kept:
+                modal[group] = Counter(kept).most_common(1)[0][0]
+        again = [i for i, (row, g) in enumerate(zip(rows, groups)) if row["held"] and g in modal
+                 and row["choice"] != modal[g]]
+        for i, row in zip(again, _run_rows([args[i] for i in again], [modal[groups[i]] for i in again], workers)):
+            if row["held"] and row["choice"] == modal[groups[i]]:
+                rows[i] = row
     return Placement(**{name: np.array([row[name] for row in rows]) for name in Placement.__dataclass_fields__})
+
+
+def _run_rows(args: list[tuple], first: list[tuple | None], workers: int) -> list[dict[str, object]]:
+    if workers == 1 or len(args) <= 1:
+        return [_place_row(*a, f) for a, f in zip(args, first)]
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=min(workers, len(args)), mp_context=context) as pool:
+        return list(pool.map(_place_row, *zip(*args), first))
 
 
 __all__ = ["DEFAULT_OPPOSITIONS", "DEFAULT_SHIFTS", "Placement", "place_grasp", "place_grasps"]
