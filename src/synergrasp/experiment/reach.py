@@ -4,13 +4,13 @@
    (:mod:`synergrasp.experiment.planner`) turns it into the palm's reach, approach and lift segments.
 2. The arm follows each segment by CLIK (:class:`synergrasp.control.ArmController`); its joint reference goes to the
    LWR's position servos, with a torque feed-forward (servo damping times the reference velocity, plus the joint-space
-   inertia times the reference acceleration) so that the servos track without lag. The hand stays open (or in
-   the pre-shape ``ReachOptions.preshape``); the guarded approach runs on past the planned pose (the planner's
-   ``overreach``) until the hand first touches the object.
+   inertia times the reference acceleration) so that the servos track without lag. The hand stays open, its
+   posture motors (thumb opposition, finger spread) at the planned value; the guarded approach runs on past the
+   planned pose (the planner's ``overreach``) until the hand presses on the object or the table with 2 N.
 3. On arrival the palm's pose error (position [m], angle [rad]) against the plan is measured.
 4. The hand closes, either *with correction*, the synergy-space controller with per-motor effort thresholds
-   (:class:`synergrasp.control.SynergyHandController`), or *without*: its servo targets ramp straight to the
-   networks' motor target.
+   (:class:`synergrasp.control.SynergyHandController`, the posture motors held), or *without*: its servo targets
+   ramp straight to the networks' motor target.
 5. The palm lifts by ``lift`` and holds for ``hold_time``. Success: at the end the object has risen by at least
    ``lift - drop_tolerance`` and touches the table no more.
 """
@@ -52,9 +52,10 @@ class ReachOptions:
     Attributes:
         plan: the planner's distances and speeds (lift height included).
         arm: CLIK gains (its ``dt`` must divide the physics step).
-        hand: the synergy-space hand controller's gains; its closing target lies ``overshoot`` beyond the networks'
-            target (the robot grasps of the database touch the object without pressing: closing to them exactly
-            leaves no grip).
+        hand: the synergy-space hand controller's gains; its closing target lies ``overshoot`` (0.3) beyond the
+            networks' target (the robot grasps of the database touch the object without pressing: closing to them
+            exactly leaves no grip; 0.3 did best of 0.15, 0.3, 0.45 and 0.6 on the demonstrations of seeds 0 and 1:
+            17 of 20 grasps, against 15, 16 and 14).
         threshold_fraction: each hand motor's effort threshold as a fraction of its servo's force limit.
         close_time: time given to the closing [s]; without correction the targets ramp over ``ramp_fraction`` of it.
         ramp_fraction: see ``close_time``.
@@ -74,7 +75,7 @@ class ReachOptions:
 
     plan: PlanSettings = field(default_factory=PlanSettings)
     arm: ArmControlSettings = field(default_factory=ArmControlSettings)
-    hand: HandControlSettings = field(default_factory=lambda: HandControlSettings(overshoot=0.6))
+    hand: HandControlSettings = field(default_factory=lambda: HandControlSettings(overshoot=0.3))
     threshold_fraction: float = 0.5
     close_time: float = 3.0
     ramp_fraction: float = 0.75

@@ -116,8 +116,9 @@ def place_grasp(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rot
     start = open_hand(hand).copy()
     start[posture] = actuated[posture]
     mapped = float(actuated[thumb]) if thumb is not None else 0.0
-    choices = [mapped]
-    if thumb is not None:
+    if thumb is None:
+        choices = [0.0]
+    else:
         low, high = hand.actuated_lower[thumb], hand.actuated_upper[thumb]
         choices = [low + f * (high - low) for f in oppositions]
     # candidates (proximal shift, ulnar shift, opposition choice) in order of preference: nearest the demonstration
