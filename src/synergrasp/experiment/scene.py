@@ -24,7 +24,7 @@ from synergrasp.mapping.rotations import matrix_to_quat
 from synergrasp.objects.base import GraspObject
 from synergrasp.robots.model import RobotModel, body_descends_from
 from synergrasp.sim.scene import (DEFAULT_CONDIM, DEFAULT_DENSITY, DEFAULT_FRICTION, DEFAULT_TIMESTEP, OBJECT_BODY,
-                                  add_object, hand_spec, set_grasp_physics)
+                                  add_object, contacts_between, hand_spec, set_grasp_physics)
 
 ARM_JOINTS = ("a1", "a2", "e1", "a3", "a4", "a5", "a6")
 """The LWR 4+'s joints in ``kuka_lwr4_svh`` (the 7 first joints)."""
@@ -87,17 +87,13 @@ class TableScene:
 
     def touching(self, data: mujoco.MjData, geoms_a: np.ndarray, geoms_b: np.ndarray) -> bool:
         """Whether any active contact joins a geom of ``geoms_a`` to one of ``geoms_b``."""
-        g1, g2 = data.contact.geom1[:data.ncon], data.contact.geom2[:data.ncon]
-        joined = (np.isin(g1, geoms_a) & np.isin(g2, geoms_b)) | (np.isin(g2, geoms_a) & np.isin(g1, geoms_b))
-        return bool(np.any(joined))
+        return bool(np.any(contacts_between(data, geoms_a, geoms_b)))
 
     def contact_force(self, data: mujoco.MjData, geoms_a: np.ndarray, geoms_b: np.ndarray) -> float:
         """Sum [N] of the normal forces of the active contacts joining a geom of ``geoms_a`` to one of ``geoms_b``."""
-        g1, g2 = data.contact.geom1[:data.ncon], data.contact.geom2[:data.ncon]
-        joined = (np.isin(g1, geoms_a) & np.isin(g2, geoms_b)) | (np.isin(g2, geoms_a) & np.isin(g1, geoms_b))
         wrench = np.zeros(6)
         total = 0.0
-        for i in np.flatnonzero(joined):
+        for i in np.flatnonzero(contacts_between(data, geoms_a, geoms_b)):
             mujoco.mj_contactForce(self.model, data, int(i), wrench)
             total += abs(wrench[0])
         return total

@@ -348,6 +348,12 @@ def _torque_switch_sources(hand: RobotModel, couplings: tuple[str, ...]) -> list
     return sources
 
 
+def contacts_between(data: mujoco.MjData, geoms_a: np.ndarray, geoms_b: np.ndarray) -> np.ndarray:
+    """(ncon,) bool: which active contacts of ``data`` join a geom of ``geoms_a`` to one of ``geoms_b`` (ids)."""
+    g1, g2 = data.contact.geom1[:data.ncon], data.contact.geom2[:data.ncon]
+    return (np.isin(g1, geoms_a) & np.isin(g2, geoms_b)) | (np.isin(g2, geoms_a) & np.isin(g1, geoms_b))
+
+
 def set_grasp_physics(spec: mujoco.MjSpec, *, timestep: float, gravity: float) -> None:
     """The solver options every grasping scene uses: time step [s], gravity along -z [m/s^2], elliptic friction
     cones with ``impratio`` 10 (no creep inside the cone) and implicit-fast integration (stiff servos)."""

@@ -41,6 +41,7 @@ from synergrasp.sim.scene import (
     NON_BACKDRIVABLE,
     TORQUE_SWITCH_COUPLINGS,
     PhysicsScene,
+    contacts_between,
     physics_scene,
 )
 
@@ -246,9 +247,7 @@ class GraspTester:
         scene.set_base(data, position, rotation)
         scene.set_joints(data, joints)
         mujoco.mj_forward(scene.model, data)
-        g1, g2 = data.contact.geom1[:data.ncon], data.contact.geom2[:data.ncon]
-        hand_object = ((np.isin(g1, scene.hand_geoms) & np.isin(g2, scene.object_geoms))
-                       | (np.isin(g2, scene.hand_geoms) & np.isin(g1, scene.object_geoms)))
+        hand_object = contacts_between(data, scene.hand_geoms, scene.object_geoms)
         return float(max([0.0, *(-data.contact.dist[:data.ncon][hand_object])]))
 
     def run(self, position: np.ndarray, rotation: np.ndarray, joints: np.ndarray, *, close: bool = True
