@@ -46,6 +46,7 @@ def test_metrics_agree_with_the_files(run):
         np.max(grasps.columns["elbow_error_human_like"]))
     assert mapping["hand_synergy_variance_ratio"] == pytest.approx(
         grasps.attrs["hand_synergy_explained_variance_ratio"])
+    assert mapping["placed_holding"] == int(grasps.columns["physics_hold"].sum()) == len(grasps.held())
     evaluation = evaluate_grasp_networks(read_mnn(out / "mnn.h5"))
     assert p1["networks"]["networks"] == 4
     assert p1["networks"]["hand"]["mse_individual"] == pytest.approx(evaluation.mse_individual_hand)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import os
 
 import numpy as np
 
@@ -24,7 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_map(args: argparse.Namespace) -> int:
-    grasps = map_demonstrations(args.directory, args.hand, args.arm, workers=args.workers or os.cpu_count() or 1)
+    grasps = map_demonstrations(args.directory, args.hand, args.arm, workers=args.workers)
     write_robot_grasps(args.out, grasps)
     held = grasps.columns["physics_hold"]
     errors = {name: float(np.mean(value)) for name, value in grasps.columns.items() if name.endswith("error")

@@ -28,7 +28,7 @@ from synergrasp.demonstration.mvnx import MvnxRecording, write_mvnx
 from synergrasp.demonstration.recording import FINGERTIP_NAMES, HandRecording
 from synergrasp.io.demonstration import write_hand_recording
 from synergrasp.mapping.clik import ClikSettings, solve_clik
-from synergrasp.mapping.rotations import axis_angle_matrix, matrix_log, matrix_to_quat, quat_to_matrix, rotation_about_z
+from synergrasp.mapping.rotations import axis_angle_matrix, matrix_log, matrix_to_quat, rotation_about_z
 from synergrasp.mapping.tasks import JointMap, pose_residual
 from synergrasp.objects import FAMILIES, PAPER1_FAMILIES, parse_spec
 from synergrasp.robots import body_poses, site_poses

@@ -24,8 +24,8 @@ from synergrasp.mapping.arm import arm_geometry, human_motion, instrumented_arm,
 from synergrasp.mapping.hand import (HUMAN_DIGIT_BASES, R_SVHPALM_HUMANPALM, SVH_DIGIT_BASES, digit_reach, fingertip_clik,
                                      hand_geometry, motor_permutation, scale_fingertips, synergy_clik)
 from synergrasp.mapping.placement import place_grasps
-from synergrasp.mapping.rotations import matrix_to_quat, quat_to_matrix, rotation_about_z
-from synergrasp.robots import body_poses, load_robot, site_poses
+from synergrasp.mapping.rotations import axis_angle_matrix, matrix_to_quat, quat_to_matrix
+from synergrasp.robots import load_robot, site_poses
 from synergrasp.synergy import SynergyBasis
 from synergrasp.synergy.arm import CartesianSynergies
 
@@ -78,21 +78,19 @@ def canonical_azimuth(family: tuple[str, ...], grasp_type: tuple[str, ...], posi
     each subject stood, which the two arm synergies would otherwise have to carry."""
     position, rotation = position.copy(), rotation.copy()
     azimuth = _azimuth(rotation)
-    for key in set(zip(family, grasp_type)):
+    for key in {k for k in zip(family, grasp_type) if k[0] in SYMMETRIC_FAMILIES}:
         rows = np.flatnonzero([(f, t) == key for f, t in zip(family, grasp_type)])
-        if key[0] not in SYMMETRIC_FAMILIES:
-            continue
         mean = np.arctan2(np.sin(azimuth[rows]).mean(), np.cos(azimuth[rows]).mean())
-        turn = np.array([rotation_about_z(mean - a) for a in azimuth[rows]])
+        turn = axis_angle_matrix(np.array([0.0, 0.0, 1.0]), mean - azimuth[rows])
         position[rows] = np.einsum("bij,bj->bi", turn, position[rows])
         rotation[rows] = turn @ rotation[rows]
     return position, rotation
 
 
 def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str = "kuka_lwr4", *,
-                       workers: int = 1) -> RobotGrasps:
+                       workers: int | None = 1) -> RobotGrasps:
     """Map every demonstration of ``directory`` onto ``hand`` (SVH) and ``arm`` (7-joint LWR-like arm); ``workers``
-    processes place the grasps on their objects."""
+    processes place the grasps on their objects (None: all cores)."""
     directory = Path(directory)
     recording = read_hand_recording(directory / HAND_FILE)
     robot_hand, robot_arm = load_robot(hand), instrumented_arm(load_robot(arm))

@@ -29,6 +29,7 @@ Frames: palm poses are ``T_object_palm`` (the hand's palm site), the object's fr
 from __future__ import annotations
 
 import multiprocessing
+import os
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
@@ -66,7 +67,7 @@ class Placement:
         palm_position: (N, 3) [m], palm_rotation: (N, 3, 3): ``T_object_palm`` of the kept grasp.
         actuated: (N, na) [rad] its actuated coordinates (the model's ``actuated_names`` order); joints: (N, nj).
         held: (N,) bool, it held in the physics test; epsilon: (N,) its Ferrari-Canny epsilon.
-        shift: (N, 2) [m] its palm move (proximal, ulnar); opposition: (N,) [rad] its thumb opposition.
+        shift: (N, 2) [m] its palm move (proximal, ulnar).
         move: (N,) [m] distance between the kept palm position and the demonstrated one.
         tried: (N,) int, how many candidates were run in physics (in order of preference, up to the first that held).
     """
@@ -78,7 +79,6 @@ class Placement:
     held: np.ndarray
     epsilon: np.ndarray
     shift: np.ndarray
-    opposition: np.ndarray
     move: np.ndarray
     tried: np.ndarray
 
@@ -162,7 +162,6 @@ def place_grasp(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rot
     return {"palm_position": palm, "palm_rotation": rotation[best] @ R_root_palm,
             "actuated": hand.actuated_from_joints(joints), "joints": joints, "held": held,
             "epsilon": float(checks.epsilon[best]), "shift": shift[best],
-            "opposition": float(opened[best, thumb]) if thumb is not None else 0.0,
             "move": float(np.linalg.norm(palm - palm_position)), "tried": tried, "choice": grid[best]}
 
 
@@ -186,8 +185,8 @@ def _place_row(hand_name: str, spec: str, palm_position: np.ndarray, palm_rotati
 
 def place_grasps(hand_name: str, specs: tuple[str, ...], palm_position: np.ndarray, palm_rotation: np.ndarray,
                  actuated: np.ndarray, *, groups: tuple[str, ...] | None = None, table: bool = True,
-                 workers: int = 1) -> Placement:
-    """Place N mapped grasps (:func:`place_grasp`), over ``workers`` processes.
+                 workers: int | None = 1) -> Placement:
+    """Place N mapped grasps (:func:`place_grasp`), over ``workers`` processes (None: all cores).
 
     With ``groups`` (N,) (e.g. family and grasp type), a second pass makes each group consistent: a grasp that held
     with another candidate than its group's most frequent kept one (same palm move, same opposition choice) is placed
@@ -199,7 +198,7 @@ def place_grasps(hand_name: str, specs: tuple[str, ...], palm_position: np.ndarr
         hand_name: built-in hand (or MJCF path) the grasps are of.
         specs: (N,) object specs; palm_position: (N, 3) [m]; palm_rotation: (N, 3, 3); actuated: (N, na) [rad].
     """
-    workers = check_int("workers", workers, minimum=1)
+    workers = (os.cpu_count() or 1) if workers is None else check_int("workers", workers, minimum=1)
     args = [(hand_name, s, p, R, a, table) for s, p, R, a in zip(specs, palm_position, palm_rotation, actuated)]
     rows = _run_rows(args, [None] * len(args), workers)
     if groups is not None:

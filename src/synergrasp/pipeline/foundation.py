@@ -18,6 +18,21 @@ from synergrasp.sim.render import render_grasp, save_png
 Log = Callable[[str], None]
 
 
+def draw_once(path: Path, draw: Callable[[], object], log: Log) -> Path:
+    """Write the figure ``draw()`` returns (a matplotlib figure, or an RGB image array) to ``path`` unless that file
+    is there already (a re-run keeps it); return ``path``."""
+    if not path.exists():
+        log(f"  figure {path.name}")
+        result = draw()
+        if isinstance(result, np.ndarray):
+            save_png(result, path)
+        else:
+            from synergrasp.report.figures import save_figure
+
+            save_figure(result, path)
+    return path
+
+
 def _kinematics_check(name: str, samples: int = 5000, seed: int = 0) -> dict:
     """Largest difference [m] between batched site positions and MuJoCo's, and both rates [site poses/s]."""
     robot = load_robot(name)

@@ -10,7 +10,6 @@ Every step writes its file in the run folder (``demonstrations/``, ``robot_grasp
 from __future__ import annotations
 
 import json
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
@@ -29,8 +28,7 @@ from synergrasp.io.demonstration import read_hand_recording
 from synergrasp.io.mnn import read_mnn, write_mnn
 from synergrasp.io.robot_grasps import read_robot_grasps, write_robot_grasps
 from synergrasp.mapping.demonstrations import HAND_FILE, RobotGrasps, map_demonstrations
-from synergrasp.pipeline.foundation import Log
-from synergrasp.report import figures as fig
+from synergrasp.pipeline.foundation import Log, draw_once
 from synergrasp.report.html import Section
 from synergrasp.report.paper1_figures import mapping_error_figure, network_mse_figure
 from synergrasp.robots import load_robot
@@ -102,7 +100,7 @@ def _demonstrate(folder: Path, s: Paper1Settings, log: Log) -> tuple[str, ...]:
     return synthesize_demonstrations(folder, s.subjects, s.seed, s.demonstrations)[1].object_spec
 
 
-def _map(path: Path, folder: Path, specs: tuple[str, ...], workers: int, log: Log) -> RobotGrasps:
+def _map(path: Path, folder: Path, specs: tuple[str, ...], workers: int | None, log: Log) -> RobotGrasps:
     """The robot grasp database of the demonstrations in ``folder`` (``specs``: their objects, in order)."""
     try:
         grasps = read_robot_grasps(path)
@@ -201,6 +199,7 @@ def _mapping_metrics(grasps: RobotGrasps) -> dict:
         "arm": {method: {measure: _summary(c[f"{measure}_{method}"]) for measure, _, _ in _ARM_MEASURES}
                 for method in ("direct", "human_like")},
         "arm_target_reachable": int(np.sum(c["arm_target_reachable"])),
+        "placed_holding": int(np.sum(c["physics_hold"])),
         "hand_synergy_variance_ratio": [float(v) for v in a["hand_synergy_explained_variance_ratio"]],
         "arm_synergy_variance_ratio": {part: float(np.asarray(a[f"arm_synergy_{part}_variance_ratio"])[0])
                                        for part in ("position", "orientation")},
@@ -242,7 +241,8 @@ def _comparison(metrics: dict, experiment: ExperimentResult, reach: ReachOptions
          "ours: synthetic demonstrator (human hand model + MVNX arm reaches); the paper's recordings are not public"],
         ["hand synergies (SVH motors)", str(PAPER["hand_synergies"]),
          f"{len(m['hand_synergy_variance_ratio'])} ({hand_variance:.1%} of the motor variance)",
-         "PCA of the CLIK-mapped motor postures"],
+         f"PCA of the motors of the {m['placed_holding']} of {d['count']} mapped grasps that lift their object once "
+         "placed on it in MuJoCo"],
         ["arm Cartesian synergies", "1 position + 1 orientation",
          f"1 + 1 ({arm_variance['position']:.1%} and {arm_variance['orientation']:.1%} of the variance)",
          "first principal component of the palm positions and of the quaternion vector parts, object frame"],
@@ -287,11 +287,7 @@ def _figures(figures: Path, grasps: RobotGrasps, evaluation: NetworkEvaluation,
         ("paper1_mapping_errors.png", "Mapping errors per demonstration: fingertips (motor and synergy CLIK) and the "
          "arm's elbow and swivel (direct and human-like mapping)", 1000, lambda: mapping_error_figure(grasps.columns)),
     ):
-        path = figures / name
-        if not path.exists():
-            log(f"  figure {name}")
-            fig.save_figure(draw(), path)
-        made.append((path, caption, width))
+        made.append((draw_once(figures / name, draw, log), caption, width))
     return made
 
 
@@ -300,7 +296,7 @@ def run_paper1(out: Path, figures: Path, settings: Paper1Settings, log: Log) -> 
     s = settings
     folder = out / "demonstrations"
     specs = _demonstrate(folder, s, log)
-    grasps = _map(out / "robot_grasps.h5", folder, specs, s.workers or os.cpu_count() or 1, log)
+    grasps = _map(out / "robot_grasps.h5", folder, specs, s.workers, log)
     networks = _networks(out / "mnn.h5", grasps, s, log)
     evaluation = evaluate_grasp_networks(networks)
     renders = _render_choice(s.grasps, figures, s.reach.hold_time)

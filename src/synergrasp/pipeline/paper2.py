@@ -32,11 +32,11 @@ from synergrasp.graspable.service import (
 from synergrasp.errors import FileFormatError
 from synergrasp.io import GraspWriter, read_grasps, read_model, write_grasps, write_model
 from synergrasp.objects import get_object
-from synergrasp.pipeline.foundation import Log
+from synergrasp.pipeline.foundation import Log, draw_once
 from synergrasp.report import figures as fig
 from synergrasp.report.html import Section
 from synergrasp.robots import load_robot
-from synergrasp.sim.render import render_grasp_grid, save_png
+from synergrasp.sim.render import render_grasp_grid
 from synergrasp.sim.validate import validate_grasp_set
 
 
@@ -191,15 +191,7 @@ def _figures(figures: Path, hand, obj, grasps: GraspSet, model, synth: GraspSet,
     made: list[tuple[Path, str, int]] = []
 
     def figure(name: str, caption: str, width: int, draw: Callable[[], object]) -> None:
-        path = figures / name
-        if not path.exists():
-            log(f"  figure {name}")
-            result = draw()
-            if isinstance(result, np.ndarray):
-                save_png(result, path)
-            else:
-                fig.save_figure(result, path)
-        made.append((path, caption, width))
+        made.append((draw_once(figures / name, draw, log), caption, width))
 
     projection = None
 
