@@ -76,12 +76,21 @@ def test_model_file_round_trip_and_errors(networks, tmp_path):
     path = tmp_path / "mnn.h5"
     write_mnn(path, networks)
     loaded = read_mnn(path)
+    # what the file stores comes back to the bit, in C order (so derived values take the same BLAS path)
+    for part in ("hand", "arm", "hand_synergies", "arm_synergies"):
+        stored, read = getattr(networks, part).to_arrays(), getattr(loaded, part).to_arrays()
+        assert stored.keys() == read.keys()
+        for name in stored:
+            np.testing.assert_array_equal(stored[name], read[name], err_msg=f"{part}.{name}")
+    assert networks.hand_synergies.components_.flags.c_contiguous
+    assert networks.arm_synergies.position_components_.flags.c_contiguous
+    # derived values: products of the same arrays, equal up to the rounding of a BLAS kernel (1e-12 absolute)
     a = predict_grasp(networks, "sphere:diameter=0.05", "precision")
     b = predict_grasp(loaded, "sphere:diameter=0.05", "precision")
     for field in ("hand_synergies", "joints", "palm_position", "palm_quaternion"):
-        np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+        np.testing.assert_allclose(getattr(a, field), getattr(b, field), rtol=0, atol=1e-12, err_msg=field)
     original, reloaded = evaluate_grasp_networks(networks), evaluate_grasp_networks(loaded)
-    np.testing.assert_array_equal(original.mse_individual_arm, reloaded.mse_individual_arm)
+    np.testing.assert_allclose(original.mse_individual_arm, reloaded.mse_individual_arm, rtol=1e-12)
     with h5py.File(path, "a") as handle:
         del handle["hand_coupling/offset"]
     with pytest.raises(FileFormatError, match="mnn.h5: invalid synergrasp.mnn file: missing 'offset'"):

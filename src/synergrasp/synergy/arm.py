@@ -60,9 +60,11 @@ class CartesianSynergies(BaseEstimator):
         eps = self._relative(q)[:, 1:]
         for name, data in (("position", p), ("orientation", eps)):
             pca = PCA(n_components=3, svd_solver="full").fit(data)
-            setattr(self, f"{name}_mean_", pca.mean_)
-            setattr(self, f"{name}_components_", pca.components_)
-            setattr(self, f"{name}_variance_ratio_", pca.explained_variance_ratio_)
+            # C-ordered copies (PCA gives Fortran-ordered views): a basis read back from a file, which is C-ordered,
+            # then takes the same BLAS path and gives the same coefficients to the bit.
+            setattr(self, f"{name}_mean_", np.ascontiguousarray(pca.mean_))
+            setattr(self, f"{name}_components_", np.ascontiguousarray(pca.components_))
+            setattr(self, f"{name}_variance_ratio_", np.ascontiguousarray(pca.explained_variance_ratio_))
         return self
 
     def _relative(self, q: np.ndarray) -> np.ndarray:

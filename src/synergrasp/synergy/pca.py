@@ -89,8 +89,10 @@ class SynergyBasis(BaseEstimator):
         return basis
 
     def _set_learned(self, mean, components, explained_variance, explained_variance_ratio) -> None:
-        self.mean_ = np.array(mean, dtype=np.float64)
-        self.components_ = np.array(components, dtype=np.float64)
+        # C order whatever the source (scikit-learn's PCA gives a Fortran-ordered view): a fitted basis and the same
+        # basis read back from a file then take the same BLAS path, so their transforms agree to the bit.
+        self.mean_ = np.array(mean, dtype=np.float64, order="C")
+        self.components_ = np.array(components, dtype=np.float64, order="C")
         self.explained_variance_ = np.array(explained_variance, dtype=np.float64)
         self.explained_variance_ratio_ = np.array(explained_variance_ratio, dtype=np.float64)
         self.n_joints_ = self.components_.shape[1]
