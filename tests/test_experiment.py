@@ -95,6 +95,22 @@ def test_object_rests_on_the_table(spec):
     assert names == ["svh_" + n for n in scene.motor_names]
 
 
+def test_the_render_counts_the_object_pixels_a_camera_sees():
+    from synergrasp.experiment.render import AZIMUTHS, visible_object_pixels
+
+    obj = parse_spec("sphere:diameter=0.06")
+    scene = table_scene(load_robot("kuka_lwr4_svh"), obj, (0.7, 0.05))
+    data = mujoco.MjData(scene.model)
+    data.qpos[scene.arm_qpos] = HOME
+    mujoco.mj_forward(scene.model, data)
+    seen = np.array([visible_object_pixels(scene, data, azimuth) for azimuth in AZIMUTHS])
+    assert np.count_nonzero(seen) >= len(AZIMUTHS) - 2  # the arm may hide the ball from a side or two
+    assert seen.max() < 0.05 * 160 * 120  # a 6 cm ball at about a metre
+    data.qpos[scene.object_qpos:scene.object_qpos + 3] = [0.7, 0.05, -5.0]  # under the floor: out of sight
+    mujoco.mj_forward(scene.model, data)
+    assert [visible_object_pixels(scene, data, azimuth) for azimuth in AZIMUTHS] == [0] * len(AZIMUTHS)
+
+
 @pytest.fixture(scope="module")
 def networks():
     return train_grasp_networks(synthetic_robot_grasps(), load_robot("schunk_svh"), 3)

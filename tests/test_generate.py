@@ -173,3 +173,14 @@ def test_grid_signed_distance_interpolates_the_exact_one_with_its_own_gradient()
     far = rng.normal(size=(50, 3))
     far = 0.2 * far / np.linalg.norm(far, axis=1, keepdims=True)
     assert np.all(grid.signed_distance(far) <= BALL.signed_distance(far) + 1e-12)  # a lower bound outside the grid
+
+
+def test_grid_signed_distance_of_a_point_does_not_depend_on_the_rest_of_the_batch():
+    grid = GridSignedDistance.build(BALL, spacing=0.002, padding=0.01)
+    inside = np.array([[0.0, 0.0, 0.0], [0.01, -0.005, 0.002]])
+    far = np.array([[1.0, 0.0, 0.0]])  # outside the grid's box
+    alone = grid.signed_distance(inside)
+    assert np.all(alone < 0)
+    np.testing.assert_array_equal(grid.signed_distance(np.concatenate([inside, far]))[:2], alone)
+    sd, gradient = grid.signed_distance_and_gradient(np.concatenate([inside, far]))
+    np.testing.assert_array_equal(gradient[:2], grid.signed_distance_and_gradient(inside)[1])

@@ -6,7 +6,7 @@ import numpy as np
 
 import synergrasp.generate.engine as engine
 from synergrasp.cli import main
-from synergrasp.cli.output import Progress
+from synergrasp.progress import Progress
 from synergrasp.grasp.contacts import evaluate_grasps
 from synergrasp.io import read_grasps
 from synergrasp.objects import get_object

@@ -12,6 +12,7 @@ import pytest
 from synergrasp.io import read_grasps, read_model
 from synergrasp.pipeline import run_demo
 from synergrasp.pipeline.paper2 import Paper2Settings
+from synergrasp.progress import Console
 
 SMALL = Paper2Settings(object="sphere:diameter=0.08", positions=1, orientations=40, trials=8, validate_generated=4,
                        component_range=(1, 3), workers=1)
@@ -21,7 +22,7 @@ SMALL = Paper2Settings(object="sphere:diameter=0.08", positions=1, orientations=
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo")
     lines: list[str] = []
-    metrics = run_demo(out, paper=2, paper2=SMALL, log=lines.append)
+    metrics = run_demo(out, paper=2, paper2=SMALL, console=Console(write=lines.append))
     return out, metrics, lines
 
 
@@ -42,6 +43,21 @@ def test_every_output_is_written_and_agrees_with_the_metrics(run):
 
 
 @pytest.mark.slow
+def test_the_run_reports_progress_and_each_steps_time(run):
+    _, metrics, lines = run
+    steps = ["generate", "learn", "learn GMR", "synthesize + refine", "GMR synthesize + refine", "physics", "figures"]
+    assert list(metrics["step_seconds"]) == [f"paper 2: {step}" for step in steps]
+    assert sum(metrics["step_seconds"].values()) > 0
+    # not a terminal: a line at each tenth of a counted job, ending at 100 %
+    trials = [line for line in lines if line.startswith("  trials: ")]
+    assert [line.split()[1] for line in trials] == [str(10 * k) for k in range(11)]
+    assert trials[-1].startswith("  trials: 100 % (40/40, ")
+    assert any(line.startswith("  refinement attempts: 100 %") for line in lines)
+    table = lines[lines.index("step times:") + 1:-1]
+    assert [line.split("  ")[1].strip() for line in table] == [*metrics["step_seconds"], "total"]
+
+
+@pytest.mark.slow
 def test_report_embeds_every_figure_as_a_png(run):
     out, _, _ = run
     html = (out / "report.html").read_text()
@@ -56,7 +72,7 @@ def test_a_second_run_keeps_the_finished_steps(run):
     out, _, _ = run
     before = {p.name: p.stat().st_mtime_ns for p in out.glob("*.h5")}
     lines: list[str] = []
-    run_demo(out, paper=2, paper2=SMALL, log=lines.append)
+    run_demo(out, paper=2, paper2=SMALL, console=Console(write=lines.append))
     assert {p.name: p.stat().st_mtime_ns for p in out.glob("*.h5")} == before
     assert any("kept" in line for line in lines)
 

@@ -16,6 +16,7 @@ from synergrasp.experiment import ReachOptions, run_experiment, training_objects
 from synergrasp.io.mnn import read_mnn, write_mnn
 from synergrasp.io.robot_grasps import read_robot_grasps
 from synergrasp.pipeline import Paper1Settings, run_demo
+from synergrasp.progress import Console
 
 GRASPS = (("cylinder:diameter=0.0372,height=0.233194", "precision"), ("sphere:diameter=0.0615", "power"))
 TINY = Paper1Settings(subjects=2, demonstrations=10, networks=4, grasps=GRASPS,
@@ -27,7 +28,7 @@ PAPER2_FILES = ("grasps.h5", "model.h5", "gmr_model.h5", "synth.h5", "gmr_synth.
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo1")
     lines: list[str] = []
-    metrics = run_demo(out, paper=1, paper1=TINY, log=lines.append)
+    metrics = run_demo(out, paper=1, paper1=TINY, console=Console(write=lines.append))
     return out, metrics, lines
 
 
@@ -81,7 +82,7 @@ def test_a_second_run_keeps_every_step(run):
     files = [p for p in out.rglob("*") if p.is_file() and p.name not in ("metrics.json", "report.html")]
     before = {p: p.stat().st_mtime_ns for p in files}
     lines: list[str] = []
-    again = run_demo(out, paper=1, paper1=TINY, log=lines.append)
+    again = run_demo(out, paper=1, paper1=TINY, console=Console(write=lines.append))
     assert {p: p.stat().st_mtime_ns for p in files} == before
     assert sum("kept" in line for line in lines) == 4  # demonstrate, map, networks, experiment
     assert again["paper1"]["experiment"] == metrics["paper1"]["experiment"]

@@ -14,20 +14,23 @@ import numpy as np
 import pytest
 
 from synergrasp.errors import InvalidParameterError
-from synergrasp.generate.closing import CONTACT_GAP
+from synergrasp.generate.closing import CONTACT_GAP, approach_direction
+from synergrasp.generate.problem import exp_so3
 from synergrasp.generate.refine import (
+    BACK_OFF_ITERATIONS,
     DEFAULT_CLEARANCE,
     PRESHAPE_COLUMNS,
     REFINE_COLUMNS,
+    SAMPLE_SPACING,
     back_off,
     refine_grasp_set,
     refine_grasps,
 )
 from synergrasp.generate.sdf_grid import GridSignedDistance
-from synergrasp.grasp.contacts import evaluate_grasps
+from synergrasp.grasp.contacts import evaluate_grasps, hand_surface_points, points_in_object_frame
 from synergrasp.grasp.record import GraspSet
 from synergrasp.objects import get_object
-from synergrasp.robots import load_robot
+from synergrasp.robots import body_poses, load_robot
 
 RADIUS = 0.04
 PALM_HEIGHT = 0.0784
@@ -136,6 +139,50 @@ def test_back_off_clears_every_surface_sample(barrett, sphere, preshape):
     np.testing.assert_allclose(start[0], position - moved[0] * rotation[:, 2], atol=1e-12)
     assert evaluate_grasps(barrett, sphere, start, rotation[None], barrett.joints_from_actuated(opened)
                            ).penetration[0] == 0.0
+
+
+def _back_off_measuring_every_sample(hand, obj, position, rotation, actuated, clearance):
+    """The back-off's definition: every surface sample measured at every step."""
+    samples = hand_surface_points(hand, SAMPLE_SPACING)
+    poses = body_poses(hand, hand.joints_from_actuated(actuated))
+    offsets = points_in_object_frame(np.einsum("bij,bnj->bni", rotation, poses.position),
+                                     np.einsum("bij,bnjk->bnik", rotation, poses.rotation), samples.body,
+                                     samples.local)
+    direction = approach_direction(hand, rotation)
+    moved = np.zeros(len(position))
+    for _ in range(BACK_OFF_ITERATIONS):
+        current = position - moved[:, None] * direction
+        short = clearance - obj.signed_distance(offsets + current[:, None, :]).min(axis=1)
+        if np.all(short <= 0):
+            break
+        moved += np.maximum(short, 0.0)
+    return position - moved[:, None] * direction, moved
+
+
+def test_back_off_measures_few_samples_but_steps_as_if_it_measured_all(barrett):
+    ball = get_object("sphere:diameter=0.16")
+    rng = np.random.default_rng(3)
+    count = 6
+    rotation = exp_so3(rng.normal(size=(count, 3)))
+    palm = rng.uniform(-0.03, 0.03, size=(count, 3))  # deep inside
+    position = palm - rotation @ np.array([0.0, 0.0, PALM_HEIGHT])
+    opened = np.tile(barrett.clip_actuated(np.array([0.5, 0.0, 0.0, 0.0])), (count, 1))
+    measured = []
+
+    class Counted:
+        center_of_mass, bounding_radius = ball.center_of_mass, ball.bounding_radius
+
+        def signed_distance(self, points):
+            measured.append(np.size(points) // 3)
+            return ball.signed_distance(points)
+
+    start, moved = back_off(barrett, Counted(), position, rotation, opened, clearance=0.005)
+    reference, reference_moved = _back_off_measuring_every_sample(barrett, ball, position, rotation, opened, 0.005)
+    assert np.all(moved > 0.05)
+    every_step = len(measured) * count * len(hand_surface_points(barrett, SAMPLE_SPACING).local)
+    assert len(measured) > 3 and sum(measured) < 0.5 * every_step
+    np.testing.assert_array_equal(moved, reference_moved)
+    np.testing.assert_array_equal(start, reference)
 
 
 def test_refined_grasp_set_keeps_the_preshape_and_the_synthesis_columns(barrett, sphere, cached, preshape):

@@ -5,6 +5,8 @@ They raise :class:`~synergrasp.errors.InvalidParameterError`, never use ``assert
 
 from __future__ import annotations
 
+import os
+
 from collections.abc import Sequence
 
 import numpy as np
@@ -58,6 +60,11 @@ def check_int(name: str, value: object, *, minimum: int | None = None, maximum: 
         high = "inf" if maximum is None else maximum
         raise _fail(name, f"an integer in [{low}, {high}]", number)
     return number
+
+
+def check_workers(workers: int | None) -> int:
+    """The number of worker processes ``workers`` asks for: None is every core of this machine, else an int >= 1."""
+    return (os.cpu_count() or 1) if workers is None else check_int("workers", workers, minimum=1)
 
 
 def check_choice(name: str, value: object, choices: Sequence[object]) -> object:

@@ -27,11 +27,8 @@ def run(args: argparse.Namespace) -> int:
     from synergrasp.pipeline import run_demo
     from synergrasp.pipeline.paper1 import Paper1Settings
     from synergrasp.pipeline.paper2 import Paper2Settings
-
-    def log(text: str) -> None:
-        if not args.quiet:
-            print(text, file=sys.stdout, flush=True)
+    from synergrasp.progress import Console
 
     run_demo(args.out, paper=args.paper, paper1=Paper1Settings(workers=args.workers),
-             paper2=Paper2Settings(workers=args.workers), log=log)
+             paper2=Paper2Settings(workers=args.workers), console=Console(sys.stdout, quiet=args.quiet))
     return 0

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from synergrasp.cli.output import Progress, print_json, print_table
+from synergrasp.cli.output import progress, print_json, print_table
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -53,7 +53,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
         from synergrasp.objects import get_object
 
         obj = get_object(grasps.object)
-        with Progress("exact checks", len(grasps), quiet=args.quiet or args.json) as bar:
+        with progress("exact checks", len(grasps), quiet=args.quiet or args.json) as bar:
             grasps = recheck_grasps(grasps, hand, obj, on_checked=bar.update)
     table = evaluation_table(grasps, hand)
     if args.json:

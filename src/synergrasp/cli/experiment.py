@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from synergrasp.cli.output import Progress, print_json, print_table
+from synergrasp.cli.output import progress, print_json, print_table
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -35,8 +35,8 @@ def run_experiment_command(args: argparse.Namespace) -> int:
         from synergrasp.io.robot_grasps import read_robot_grasps
 
         specs = list(read_robot_grasps(args.grasps).columns["object_spec"])
-    with Progress("experiment", 2 * len(PAPER1_GRASPS), quiet=args.quiet or args.json) as bar:
-        result = run_experiment(networks, PAPER1_GRASPS, database_specs=specs, progress=bar.set,
+    with progress("experiment", 2 * len(PAPER1_GRASPS), quiet=args.quiet or args.json) as bar:
+        result = run_experiment(networks, PAPER1_GRASPS, database_specs=specs, progress=bar,
                                 workers=args.workers)
     if args.json:
         print_json(result.to_dict())

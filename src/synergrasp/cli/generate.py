@@ -32,7 +32,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from synergrasp.cli.output import Progress
+    from synergrasp.cli.output import progress
     from synergrasp.generate import generate_grasps
     from synergrasp.io import GraspWriter, write_grasps
     from synergrasp.objects import get_object
@@ -52,9 +52,9 @@ def run(args: argparse.Namespace) -> int:
         writer.append(chunk)
 
     total = args.positions * args.orientations
-    with Progress("generate", total, quiet=args.quiet) as bar:
+    with progress("generate", total, quiet=args.quiet) as bar:
         grasps = generate_grasps(hand, obj, positions=args.positions, orientations=args.orientations, seed=args.seed,
-                                 restarts=args.restarts, workers=args.workers, progress=lambda done, _total: bar.set(done),
+                                 restarts=args.restarts, workers=args.workers, progress=bar,
                                  checkpoint=checkpoint, hand_name=args.hand, object_name=args.object)
     interrupted = bool(grasps.attrs.get("interrupted", False))
     write_grasps(args.out, grasps, {"complete": not interrupted})  # the whole set, in trial order

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from synergrasp.cli.output import print_json, print_table
+from synergrasp.cli.output import print_json, print_table, progress
 from synergrasp.errors import InvalidParameterError
 
 
@@ -39,6 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="grid fits every K (the whole BIC curve); coarse-to-fine about half of them")
     parser.add_argument("--seed", type=int, default=0, help="seed of the k-means initialization (default 0)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.add_argument("--quiet", action="store_true", help="no progress output")
     parser.add_argument("--out", required=True, metavar="MODEL.h5", help="model file to write")
     parser.set_defaults(handler=run_learn)
 
@@ -59,16 +60,18 @@ def run_learn(args: argparse.Namespace) -> int:
         raise InvalidParameterError("The '--component-range' option applies to --components auto only. "
                                     f"Got --components {args.components}.")
     grasps = read_grasps(args.grasps)
-    model = learn_grasp_model(
-        grasps,
-        method=args.method,
-        n_synergies=PAPER_SYNERGIES if args.synergies is None else args.synergies,
-        n_components=args.components,
-        criterion=args.criterion,
-        component_range=tuple(args.component_range or DEFAULT_COMPONENT_RANGE),
-        search=args.search,
-        random_state=args.seed,
-    )
+    with progress("mixtures fitted", 0, quiet=args.quiet or args.json) as bar:
+        model = learn_grasp_model(
+            grasps,
+            method=args.method,
+            n_synergies=PAPER_SYNERGIES if args.synergies is None else args.synergies,
+            n_components=args.components,
+            criterion=args.criterion,
+            component_range=tuple(args.component_range or DEFAULT_COMPONENT_RANGE),
+            search=args.search,
+            random_state=args.seed,
+            progress=bar,
+        )
     summary = learn_summary(model)
     training = int(grasps.feasible.sum())
     data = model_to_data(model, hand=grasps.hand, object=grasps.object, joint_names=grasps.joint_names,

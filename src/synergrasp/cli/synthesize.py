@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from synergrasp.cli.output import Progress, print_json
+from synergrasp.cli.output import progress, print_json
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -39,7 +39,8 @@ def run_synthesize(args: argparse.Namespace) -> int:
     from synergrasp.errors import InvalidParameterError
     from synergrasp.graspable import AscentOptions
     from synergrasp.graspable.protocol import PAPER_START_RADIUS
-    from synergrasp.graspable.service import PAPER_TRIALS, evaluation_table, model_from_data, synthesize_grasps
+    from synergrasp.graspable.service import (PAPER_TRIALS, evaluation_table, model_from_data, refine_run,
+                                              synthesize_grasps, tolerances_from_attrs)
     from synergrasp.io import read_model, write_grasps
     from synergrasp.objects import get_object
     from synergrasp.robots import load_robot
@@ -54,13 +55,17 @@ def run_synthesize(args: argparse.Namespace) -> int:
     hand = load_robot(data.hand)
     obj = get_object(data.object)
     trials = PAPER_TRIALS if args.trials is None else args.trials
-    with Progress("exact checks", trials, quiet=args.quiet or args.json) as bar:
+    quiet = args.quiet or args.json
+    with progress("exact checks", trials, quiet=quiet) as bar:
         run = synthesize_grasps(
             model, hand, obj, hand_name=data.hand, object_name=data.object, n_trials=trials,
             radius=PAPER_START_RADIUS if args.radius is None else args.radius, seed=args.seed, options=options,
             projection_radius=0.0 if args.projection_radius is None else args.projection_radius,
-            record_path=args.paths, on_checked=bar.update, refine=args.refine,
+            record_path=args.paths, on_checked=bar.update,
         )
+    if args.refine:
+        with progress("refine", 0, quiet=quiet) as bar:
+            run = refine_run(run, hand, obj, tolerances=tolerances_from_attrs(run.grasps.attrs), progress=bar)
     write_grasps(args.out, run.grasps, {"model": str(args.model)})
     table = evaluation_table(run.grasps, hand)
     refined = {} if run.refined is None else {"refine": run.refined.summary()}

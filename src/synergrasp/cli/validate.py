@@ -6,8 +6,7 @@ import argparse
 
 import numpy as np
 
-from synergrasp.cli.output import Progress, print_json
-from synergrasp.errors import InvalidParameterError
+from synergrasp.cli.output import progress, print_json
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -24,7 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("file", metavar="FILE", help="grasp file (HDF5)")
     parser.add_argument("--out", metavar="COPY.h5", help="write the validated copy here instead of into FILE")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
-    parser.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     parser.add_argument("--hand", help="built-in hand name or MJCF path (default: the file's hand)")
     parser.add_argument("--object", help="built-in object, spec or mesh path (default: the file's object)")
     parser.add_argument("--friction", type=float, help="object friction coefficient (default 0.5)")
@@ -62,17 +61,13 @@ def run_validate(args: argparse.Namespace) -> int:
     from synergrasp.robots import load_robot
     from synergrasp.sim.validate import validate_grasp_set
 
-    if args.workers < 1:
-        raise InvalidParameterError(f"The '--workers' parameter must be an integer >= 1. Got {args.workers} instead.")
     grasps = read_grasps(args.file)
     hand = load_robot(args.hand or grasps.hand)
     obj = get_object(args.object or grasps.object)
     options = _options(args)
-    with Progress("validate", len(grasps), quiet=args.quiet or args.json) as bar:
+    with progress("validate", len(grasps), quiet=args.quiet or args.json) as bar:
         validated, result = validate_grasp_set(
-            grasps, hand, obj, options=options, workers=args.workers,
-            progress=lambda done, _total: bar.update(done - bar.done),
-        )
+            grasps, hand, obj, options=options, workers=args.workers, progress=bar)
     destination = args.out or args.file
     write_grasps(destination, validated)
     succeeded = int(result.success.sum())

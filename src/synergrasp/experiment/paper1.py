@@ -17,17 +17,17 @@ threads, differ, and contact dynamics carry that on).
 from __future__ import annotations
 
 import multiprocessing
-import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from synergrasp._validation import check_int
+from synergrasp._validation import check_int, check_workers
 from synergrasp.ensemble.grasp_networks import GraspNetworks, spec_features
 from synergrasp.experiment.reach import ReachOptions, ReachResult, reach_scene, run_reach
+from synergrasp.progress import ProgressCallback
 
 PAPER1_GRASPS: tuple[tuple[str, str], ...] = (
     ("cylinder:diameter=0.0561,height=0.225655", "power"),
@@ -132,20 +132,20 @@ def _run_one(spec: str, grasp_type: str, correction: bool, render: Path | None) 
 
 def run_experiment(networks: GraspNetworks, grasps: Sequence[tuple[str, str]] = PAPER1_GRASPS, *,
                    database_specs: Sequence[str] | None = None, options: ReachOptions | None = None,
-                   progress: Callable[[int], None] | None = None, workers: int | None = 1,
+                   progress: ProgressCallback | None = None, workers: int | None = 1,
                    renders: Mapping[int, str | Path] | None = None) -> ExperimentResult:
     """Run every (spec, grasp type) of ``grasps`` with and without correction.
 
     Args:
         networks: the trained networks; database_specs: see :func:`training_objects`.
         options: how each reach runs (default :class:`ReachOptions`()).
-        progress: called as ``progress(k)`` after each finished run (k of ``2 * len(grasps)``).
+        progress: called as ``progress(k, 2 * len(grasps))`` after each finished run.
         workers: processes the runs are spread over (None: all cores; 1 runs here).
         renders: grasp index -> PNG path: the final state of that grasp's run with correction (after the hold) is
             rendered there.
     """
     options = options or ReachOptions()
-    workers = (os.cpu_count() or 1) if workers is None else check_int("workers", workers, minimum=1)
+    workers = check_workers(workers)
     renders = {check_int("renders", k, minimum=0, maximum=max(len(grasps) - 1, 0)): Path(v)
                for k, v in (renders or {}).items()}
     training = training_objects(networks, database_specs)
@@ -158,7 +158,7 @@ def run_experiment(networks: GraspNetworks, grasps: Sequence[tuple[str, str]] = 
             for i, run in enumerate(runs):
                 results[i] = _run_one(*run)
                 if progress is not None:
-                    progress(i + 1)
+                    progress(i + 1, len(runs))
         finally:
             _WORKER.clear()
     else:
@@ -170,7 +170,7 @@ def run_experiment(networks: GraspNetworks, grasps: Sequence[tuple[str, str]] = 
                 for done, future in enumerate(as_completed(futures), start=1):
                     results[futures[future]] = future.result()
                     if progress is not None:
-                        progress(done)
+                        progress(done, len(runs))
             except BaseException:
                 pool.shutdown(wait=False, cancel_futures=True)
                 raise

@@ -14,13 +14,12 @@ from __future__ import annotations
 
 import math
 import multiprocessing
-import os
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
 
-from synergrasp._validation import check_int
+from synergrasp._validation import check_int, check_workers
 from synergrasp.generate.closing import approach, approach_direction, close
 from synergrasp.generate.problem import GraspProblem, Weights, exp_so3
 from synergrasp.generate.sdf_grid import GridSignedDistance
@@ -189,8 +188,7 @@ def generate_grasps(
     seed = check_int("seed", seed, minimum=0)
     iterations = check_int("iterations", iterations, minimum=0)
     restarts = check_int("restarts", restarts, minimum=0)
-    cores = os.cpu_count() or 1
-    workers = cores if workers is None else check_int("workers", workers, minimum=1)
+    workers = check_workers(workers)
     model = hand if isinstance(hand, RobotModel) else load_robot(hand)
     hand_label = hand_name or (hand if isinstance(hand, str) else model.name)
     target, object_label = _resolve_object(obj)

@@ -51,6 +51,7 @@ from synergrasp.grasp.contacts import (
     points_in_object_frame,
 )
 from synergrasp.grasp.record import GraspSet
+from synergrasp.progress import ProgressCallback
 from synergrasp.robots.kinematics import body_poses, site_poses
 from synergrasp.robots.model import RobotModel
 
@@ -151,14 +152,32 @@ def back_off(hand: RobotModel, obj: SignedDistanceObject, position: np.ndarray, 
     offsets = points_in_object_frame(body_position, body_rotation, samples.body, samples.local)
     direction = approach_direction(hand, rotation)
     moved = np.zeros(len(position))
+    # A sample's signed distance falls by at most the distance moved since it was last measured (1-Lipschitz), so a
+    # sample whose last value less that move is >= clearance can be neither short of the clearance nor the smallest
+    # of a hand that is: only the others are measured again. Every step is then the same as measuring every sample
+    # every time, at a fraction of the cost (most samples are far from the object most of the time).
+    known = obj.signed_distance(offsets + position[:, None, :])  # (B, P) [m] each sample's last measured value
+    known_at = np.zeros_like(known)  # (B, P) [m] the back-off at that measurement
+    smallest = known.min(axis=1)
     active = np.ones(len(position), dtype=bool)
-    for _ in range(BACK_OFF_ITERATIONS):
+    for iteration in range(BACK_OFF_ITERATIONS):
         rows = np.flatnonzero(active)
         if rows.size == 0:
             break
-        current = position[rows] - moved[rows, None] * direction[rows]
-        sd = obj.signed_distance(offsets[rows] + current[:, None, :]).min(axis=1)
-        short = clearance - sd
+        if iteration > 0:
+            candidate = known[rows] - (moved[rows, None] - known_at[rows]) < clearance
+            row, sample = np.nonzero(candidate)  # row-major: grouped by row
+            hands = rows[row]
+            points = offsets[hands, sample] + (position[hands] - moved[hands, None] * direction[hands])
+            sd = obj.signed_distance(points)
+            known[hands, sample], known_at[hands, sample] = sd, moved[hands]
+            counts = np.count_nonzero(candidate, axis=1)
+            some = counts > 0
+            smallest[rows] = np.inf  # no sample can be short of the clearance: done
+            if sd.size:
+                first = np.concatenate([[0], np.cumsum(counts)[:-1]])[some]
+                smallest[rows[some]] = np.minimum.reduceat(sd, first)
+        short = clearance - smallest[rows]
         active[rows] = short > 0
         moved[rows] += np.maximum(short, 0.0)
     return position - moved[:, None] * direction, moved
@@ -178,6 +197,25 @@ def _attempts(lateral_shifts: tuple[float, ...], standoffs: tuple[float, ...], r
     unrolled = [[0.0, *line, standoff] for standoff in (0.0, *standoffs) for line in lines]
     rolled = [[roll, 0.0, 0.0, standoff] for roll in rolls for standoff in (0.0, *standoffs)]
     return np.array(unrolled + rolled).reshape(-1, 4)
+
+
+def _approach_line(problem: GraspProblem, cached: SignedDistanceObject, position: np.ndarray, rotation: np.ndarray,
+                   opened: np.ndarray, aim: np.ndarray, direction: np.ndarray, pivot: np.ndarray, across: np.ndarray,
+                   rows: np.ndarray, key: tuple[float, float, float], clearance: float) -> dict[str, np.ndarray]:
+    """The ``rows``' hands on approach line ``key`` = (roll [rad], shift u [m], shift v [m]) (see :func:`_attempts`):
+    turned, backed off and approached until touching. Returns the rotations, back-off distances [m], stopped root
+    positions [m] and witness points of the rows, and ``index`` (N,): each row's place among them (-1: not computed).
+    """
+    roll, shift_u, shift_v = key
+    turn = exp_so3(direction[rows] * roll)  # (B, 3, 3), the identity for roll 0
+    turned = np.einsum("bij,bjk->bik", turn, rotation[rows])
+    root = pivot[rows] + np.einsum("bij,bj->bi", turn, position[rows] - pivot[rows])
+    line = root + shift_u * across[rows, 0] + shift_v * across[rows, 1]
+    start, backed = back_off(problem.hand, cached, line, turned, opened[rows], clearance)
+    stopped, witness = approach(problem, Trials(start, turned, opened[rows], aim[rows]))
+    index = np.full(len(position), -1)
+    index[rows] = np.arange(rows.size)
+    return {"rotation": turned, "back_off": backed, "position": stopped, "witness": witness, "index": index}
 
 
 def _better(new: GraspEvaluation, old: dict[str, np.ndarray], rows: np.ndarray) -> np.ndarray:
@@ -206,6 +244,7 @@ def refine_grasps(
     iterations: int = DEFAULT_ITERATIONS,
     tolerances: Tolerances | None = None,
     cached: SignedDistanceObject | None = None,
+    progress: ProgressCallback | None = None,
 ) -> RefinedGrasps:
     """Refine preshapes into grasps in contact (see the module docstring), batched over the N preshapes.
 
@@ -229,6 +268,7 @@ def refine_grasps(
         tolerances: the exact checks' thresholds (default :class:`Tolerances`()).
         cached: a cached signed distance of ``obj`` for the back-off, approach and close loops (default: built here,
             :class:`GridSignedDistance`, a few seconds for a composite object).
+        progress: called as ``progress(done, total)`` after each attempt (and the polish) over all the grasps.
     """
     position, rotation, joints = as_grasp_batch(position, rotation, joints, hand.nj)
     check_positive("clearance", clearance)
@@ -275,16 +315,25 @@ def refine_grasps(
     kept_roll = np.zeros(count)
     checks = {"feasible": np.zeros(count, dtype=bool), "epsilon": np.full(count, -np.inf), "volume": np.zeros(count),
               "penetration": np.full(count, np.inf), "contacts": np.zeros(count, dtype=np.int64)}
-    for roll, shift_u, shift_v, standoff in _attempts(tuple(lateral_shifts), tuple(standoffs), tuple(rolls)):
+    attempts = _attempts(tuple(lateral_shifts), tuple(standoffs), tuple(rolls))
+    steps = len(attempts) + 1  # the attempts, then the polish
+    # The back-off and the approach of an approach line do not depend on the standoff: each line's are computed
+    # once, for the grasps pending when it is first tried (a superset of those pending at its later standoffs).
+    lines: dict[tuple[float, float, float], dict[str, np.ndarray]] = {}
+    for done, (roll, shift_u, shift_v, standoff) in enumerate(attempts):
         rows = np.flatnonzero(~(checks["feasible"] & (checks["epsilon"] >= target_epsilon)))
+        if progress is not None:
+            progress(done, steps)
         if rows.size == 0:
             break
-        turn = exp_so3(direction[rows] * roll)  # (B, 3, 3), the identity for roll 0
-        turned = np.einsum("bij,bjk->bik", turn, rotation[rows])
-        root = pivot[rows] + np.einsum("bij,bj->bi", turn, position[rows] - pivot[rows])
-        line = root + shift_u * across[rows, 0] + shift_v * across[rows, 1]
-        start, backed = back_off(hand, cached, line, turned, opened[rows], clearance)
-        stopped, witness = approach(problem, Trials(start, turned, opened[rows], aim[rows]))
+        key = (roll, shift_u, shift_v)
+        if key not in lines:
+            lines[key] = _approach_line(problem, cached, position, rotation, opened, aim, direction, pivot, across,
+                                        rows, key, clearance)
+        known = lines[key]
+        at = known["index"][rows]
+        turned, backed = known["rotation"][at], known["back_off"][at]
+        stopped, witness = known["position"][at], known["witness"][at]
         if standoff > 0:
             stopped = stopped - standoff * direction[rows]
         closed, witness = close(problem, stopped, turned, opened[rows], witness)
@@ -308,6 +357,8 @@ def refine_grasps(
         final_actuated[target] = solution.actuated[keep]
         polished[target] = True
         _write(checks, target, retry, keep)
+    if progress is not None:
+        progress(steps, steps)
     return RefinedGrasps(
         position=final_position,
         rotation=final_rotation,

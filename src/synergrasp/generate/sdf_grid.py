@@ -104,10 +104,10 @@ class GridSignedDistance:
         c1 = c10 + ty * (c11 - c10)
         sd = c0 + tx * (c1 - c0)
         outside = (x - self.origin - self.spacing * clamped) if np.any(u != clamped) else None
-        if outside is not None:
+        if outside is not None:  # only the points outside the box: a point's value never depends on the others'
             excess = np.linalg.norm(outside, axis=1)
             inner = sd
-            sd = np.sqrt(excess**2 + inner**2)
+            sd = np.where(excess > 0, np.sqrt(excess**2 + inner**2), inner)
         if not gradient:
             return sd.reshape(shape), np.zeros((*shape, 3))
         gx = c1 - c0

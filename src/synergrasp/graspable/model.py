@@ -28,6 +28,7 @@ from synergrasp.graspable.features import (
 from synergrasp.graspable.gmr import GaussianMixtureRegression
 from synergrasp.graspable.space import GraspableSpace
 from synergrasp.graspable.synthesis import AscentOptions, SynthesisResult, ascend_likelihood
+from synergrasp.progress import ProgressCallback
 from synergrasp.synergy import SynergyBasis
 
 SYNERGY_METHOD = "synergy"
@@ -89,13 +90,15 @@ class SynergyGraspModel(_GraspModel):
         self.synergies = synergies
         self.space = space
 
-    def fit(self, position: np.ndarray, rotation: np.ndarray, joints: np.ndarray) -> SynergyGraspModel:
-        """Learn from grasps: position (N, 3) [m], rotation (N, 3, 3), joints (N, nj) [rad]; returns ``self``."""
+    def fit(self, position: np.ndarray, rotation: np.ndarray, joints: np.ndarray, *,
+            progress: ProgressCallback | None = None) -> SynergyGraspModel:
+        """Learn from grasps: position (N, 3) [m], rotation (N, 3, 3), joints (N, nj) [rad]; returns ``self``.
+        ``progress(done, total)`` is called after each mixture fitted (:meth:`GraspableSpace.fit`)."""
         basis = SynergyBasis() if self.synergies is None else clone(self.synergies)
         self.synergies_ = basis.fit(joints)
         x = self.features(position, rotation, joints)
         names = synergy_feature_names(x.shape[1] - N_POSE_FEATURES)
-        self.space_ = self._space_template().fit(x, feature_names=names, scale_groups=SCALE_GROUPS)
+        self.space_ = self._space_template().fit(x, feature_names=names, scale_groups=SCALE_GROUPS, progress=progress)
         return self
 
     def features(self, position: np.ndarray, rotation: np.ndarray, joints: np.ndarray) -> np.ndarray:
@@ -199,12 +202,16 @@ class GMRGraspModel(_GraspModel):
         rotation: np.ndarray,
         joints: np.ndarray,
         joint_names: Sequence[str] | None = None,
+        *,
+        progress: ProgressCallback | None = None,
     ) -> GMRGraspModel:
-        """Learn from grasps: position (N, 3) [m], rotation (N, 3, 3), joints (N, nj) [rad]; returns ``self``."""
+        """Learn from grasps: position (N, 3) [m], rotation (N, 3, 3), joints (N, nj) [rad]; returns ``self``.
+        ``progress(done, total)`` is called after each mixture fitted (:meth:`GraspableSpace.fit`)."""
         x = self.features(position, rotation, joints)
         n_joints = x.shape[1] - N_POSE_FEATURES
         names = tuple(joint_names) if joint_names is not None else tuple(str(i + 1) for i in range(n_joints))
-        self.space_ = self._space_template().fit(x, feature_names=joint_feature_names(names), scale_groups=SCALE_GROUPS)
+        self.space_ = self._space_template().fit(x, feature_names=joint_feature_names(names), scale_groups=SCALE_GROUPS,
+                                                 progress=progress)
         self._build_regression()
         return self
 

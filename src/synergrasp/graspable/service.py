@@ -46,6 +46,7 @@ from synergrasp.graspable.protocol import PAPER_START_RADIUS, initial_poses, syn
 from synergrasp.graspable.space import CRITERIA, SEARCHES, GraspableSpace, training_threshold
 from synergrasp.graspable.synthesis import AscentOptions, SynthesisResult
 from synergrasp.io.model import GMMArrays, ModelData, PCAArrays
+from synergrasp.progress import ProgressCallback
 from synergrasp.robots.kinematics import site_poses
 from synergrasp.robots.model import RobotModel
 from synergrasp.synergy import SynergyBasis
@@ -78,12 +79,14 @@ def learn_grasp_model(
     component_range: tuple[int, int] = DEFAULT_COMPONENT_RANGE,
     search: str = "grid",
     random_state: int | None = 0,
+    progress: ProgressCallback | None = None,
 ) -> GraspModel:
     """Fit paper 2's model (``method="synergy"``) or the GMM + GMR baseline (``"gmr"``) to the feasible grasps.
 
     grasps: the grasp set; only rows with ``feasible`` True are used (hand poses in the object frame).
     n_synergies: synergies kept (synergy method only). n_components: ``"auto"`` (BIC over ``component_range``,
     inclusive) or a fixed K. criterion: ``"standard"`` or ``"paper"`` BIC (both curves are computed).
+    progress: ``progress(done, total)`` after each mixture of the BIC sweep.
     Raises :class:`InvalidParameterError` when no row is feasible.
     """
     check_choice("method", method, METHODS)
@@ -99,9 +102,9 @@ def learn_grasp_model(
     if method == SYNERGY_METHOD:
         synergies = SynergyBasis(n_synergies=check_int("n_synergies", n_synergies, minimum=1))
         return SynergyGraspModel(synergies=synergies, space=space).fit(
-            feasible.position, feasible.rotation, feasible.joints)
+            feasible.position, feasible.rotation, feasible.joints, progress=progress)
     return GMRGraspModel(space=space).fit(feasible.position, feasible.rotation, feasible.joints,
-                                          joint_names=grasps.joint_names)
+                                          joint_names=grasps.joint_names, progress=progress)
 
 
 @dataclass(frozen=True)
@@ -360,12 +363,18 @@ def synthesize_grasps(
         extra=extra,
         attrs=attrs,
     )
-    refined = None
-    if refine:
-        from synergrasp.generate.refine import refine_grasp_set  # the generator is not needed otherwise
+    run = SynthesisRun(result=result, grasps=grasps, time_per_trial_ms=attrs[TIME_PER_TRIAL_ATTR])
+    return refine_run(run, hand, obj, tolerances=tolerances, **dict(refine_options or {})) if refine else run
 
-        grasps, refined = refine_grasp_set(grasps, hand, obj, tolerances=tolerances, **dict(refine_options or {}))
-    return SynthesisRun(result=result, grasps=grasps, time_per_trial_ms=attrs[TIME_PER_TRIAL_ATTR], refined=refined)
+
+def refine_run(run: SynthesisRun, hand: RobotModel, obj: Any, **options: Any) -> SynthesisRun:
+    """``run`` with its synthesized preshapes refined into grasps in contact
+    (:func:`synergrasp.generate.refine.refine_grasp_set`; ``options`` go to
+    :func:`synergrasp.generate.refine.refine_grasps`, e.g. ``target_epsilon``, ``tolerances``, ``progress``)."""
+    from synergrasp.generate.refine import refine_grasp_set  # the generator is not needed otherwise
+
+    grasps, refined = refine_grasp_set(run.grasps, hand, obj, **options)
+    return dataclasses.replace(run, grasps=grasps, refined=refined)
 
 
 def _start_joints(model: GraspModel, result: SynthesisResult) -> np.ndarray:

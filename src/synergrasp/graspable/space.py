@@ -16,6 +16,7 @@ from sklearn.mixture import GaussianMixture
 from synergrasp._validation import as_batch, check_choice, check_int, check_positive
 from synergrasp.errors import FileFormatError, InvalidParameterError
 from synergrasp.graspable.mixture import GaussianMixtureDensity, paper_bic
+from synergrasp.progress import ProgressCallback
 
 CRITERIA = ("standard", "paper")
 SEARCHES = ("grid", "coarse-to-fine")
@@ -96,12 +97,15 @@ class GraspableSpace(BaseEstimator):
         *,
         feature_names: Sequence[str] | None = None,
         scale_groups: Sequence[Sequence[int]] = (),
+        progress: ProgressCallback | None = None,
     ) -> GraspableSpace:
         """Fit the mixture to features x (n_samples, D) (feature units); returns ``self``.
 
         feature_names: (D,) column names (default ``x_0 .. x_{D-1}``).
         scale_groups: groups of column indices that share one scale under standard scaling (their pooled standard
         deviation, the root mean square of theirs), e.g. the six rotation columns; other columns are scaled alone.
+        progress: called as ``progress(done, total)`` after each mixture fitted (the coarse-to-fine search's total
+        grows when it refines).
         """
         if np.ndim(x) != 2:
             raise InvalidParameterError(
@@ -144,13 +148,14 @@ class GraspableSpace(BaseEstimator):
 
         fits: dict[int, tuple[GaussianMixture, float, float]] = {}
         if len(candidates) == 1 or self.search == "grid":
-            self._fit_counts(model_x, candidates, fits)
+            self._fit_counts(model_x, candidates, fits, progress, len(candidates))
         else:
             step = check_int("coarse_step", self.coarse_step, minimum=2)
             coarse = sorted(set(candidates[::step]) | {candidates[0], candidates[-1]})
-            self._fit_counts(model_x, coarse, fits)
+            self._fit_counts(model_x, coarse, fits, progress, len(coarse))
             best = self._best(fits, self.criterion)
-            self._fit_counts(model_x, [k for k in candidates if abs(k - best) < step], fits)
+            fine = [k for k in candidates if abs(k - best) < step]
+            self._fit_counts(model_x, fine, fits, progress, len(set(coarse) | set(fine)))
 
         counts = np.array(sorted(fits))
         self.bic_n_components_ = counts
@@ -177,7 +182,9 @@ class GraspableSpace(BaseEstimator):
             return list(range(low, high + 1))
         return [check_int("n_components", self.n_components, minimum=1, maximum=n_samples)]
 
-    def _fit_counts(self, model_x: np.ndarray, counts: Sequence[int], fits: dict) -> None:
+    def _fit_counts(self, model_x: np.ndarray, counts: Sequence[int], fits: dict,
+                    progress: ProgressCallback | None, total: int) -> None:
+        """Fit a mixture of each K in ``counts`` not in ``fits`` yet; ``progress(len(fits), total)`` after each."""
         n_samples = len(model_x)
         for count in counts:
             if count in fits:
@@ -192,8 +199,10 @@ class GraspableSpace(BaseEstimator):
                 reg_covar=self.reg_covar,
                 random_state=self.random_state,
             ).fit(model_x)
-            total = float(mixture.score(model_x)) * n_samples
-            fits[count] = (mixture, float(mixture.bic(model_x)), paper_bic(total, count, n_samples))
+            log_likelihood = float(mixture.score(model_x)) * n_samples
+            fits[count] = (mixture, float(mixture.bic(model_x)), paper_bic(log_likelihood, count, n_samples))
+            if progress is not None:
+                progress(len(fits), total)
 
     @staticmethod
     def _best(fits: dict, criterion: str) -> int:

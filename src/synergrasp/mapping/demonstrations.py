@@ -25,6 +25,7 @@ from synergrasp.mapping.hand import (HUMAN_DIGIT_BASES, R_SVHPALM_HUMANPALM, SVH
                                      hand_geometry, motor_permutation, scale_fingertips, synergy_clik)
 from synergrasp.mapping.placement import place_grasps
 from synergrasp.mapping.rotations import axis_angle_matrix, matrix_to_quat, quat_to_matrix
+from synergrasp.progress import ProgressCallback
 from synergrasp.robots import load_robot, site_poses
 from synergrasp.synergy import SynergyBasis
 from synergrasp.synergy.arm import CartesianSynergies
@@ -88,9 +89,9 @@ def canonical_azimuth(family: tuple[str, ...], grasp_type: tuple[str, ...], posi
 
 
 def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str = "kuka_lwr4", *,
-                       workers: int | None = 1) -> RobotGrasps:
+                       workers: int | None = 1, progress: ProgressCallback | None = None) -> RobotGrasps:
     """Map every demonstration of ``directory`` onto ``hand`` (SVH) and ``arm`` (7-joint LWR-like arm); ``workers``
-    processes place the grasps on their objects (None: all cores)."""
+    processes place the grasps on their objects (None: all cores), ``progress(done, total)`` after each placement."""
     directory = Path(directory)
     recording = read_hand_recording(directory / HAND_FILE)
     robot_hand, robot_arm = load_robot(hand), instrumented_arm(load_robot(arm))
@@ -115,7 +116,7 @@ def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str
                                            mapped_R)
     placed = place_grasps(hand, recording.object_spec, mapped_p, mapped_R, motors_fit.actuated,
                           groups=tuple(f"{f}/{t}" for f, t in zip(recording.object_family, recording.grasp_type)),
-                          workers=workers)
+                          workers=workers, progress=progress)
     held = placed.held
     if np.count_nonzero(held) < HAND_SYNERGIES + 1:
         raise FileFormatError(f"{directory}: only {np.count_nonzero(held)} of {n} mapped grasps hold in physics; "

@@ -11,11 +11,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from synergrasp.progress import Console
 from synergrasp.report.html import Section
 from synergrasp.robots import builtin_robot_names, load_robot, site_poses
 from synergrasp.sim.render import render_grasp, save_png
 
-Log = Callable[[str], None]
+Log = Console
+"""What the pipeline's steps report to: lines, progress and step times (:class:`synergrasp.progress.Console`)."""
 
 
 def draw_once(path: Path, draw: Callable[[], object], log: Log) -> Path:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -29,7 +28,7 @@ from synergrasp.io.mnn import read_mnn, write_mnn
 from synergrasp.io.robot_grasps import read_robot_grasps, write_robot_grasps
 from synergrasp.mapping.demonstrations import HAND_FILE, RobotGrasps, map_demonstrations
 from synergrasp.pipeline.foundation import Log, draw_once
-from synergrasp.report.html import Section
+from synergrasp.report.html import Section, Table
 from synergrasp.report.paper1_figures import mapping_error_figure, network_mse_figure
 from synergrasp.robots import load_robot
 
@@ -111,7 +110,8 @@ def _map(path: Path, folder: Path, specs: tuple[str, ...], workers: int | None, 
         pass
     log("map: fingertips onto the SVH (motor CLIK), grasps placed on their objects and tested in MuJoCo, synergies, "
         "synergy CLIK; reaches onto the LWR (direct and human-like)")
-    grasps = map_demonstrations(folder, workers=workers)
+    with log.progress("placements", len(specs)) as bar:
+        grasps = map_demonstrations(folder, workers=workers, progress=bar)
     write_robot_grasps(path, grasps)
     return grasps
 
@@ -156,13 +156,6 @@ def _render_choice(grasps: tuple[tuple[str, str], ...], figures: Path, hold_time
     return chosen
 
 
-def _progress(log: Log, total: int) -> Callable[[int], None]:
-    def report(done: int) -> None:
-        log(f"  runs: {done}/{total}")
-
-    return report
-
-
 def _experiment(path: Path, networks: GraspNetworks, grasps: RobotGrasps, renders: dict[int, tuple[Path, str]],
                 s: Paper1Settings, log: Log) -> tuple[ExperimentResult, float | None]:
     kept = _read_experiment(path, s.grasps)
@@ -176,9 +169,10 @@ def _experiment(path: Path, networks: GraspNetworks, grasps: RobotGrasps, render
         return kept
     log(f"experiment: {len(s.grasps)} reach-to-grasps with and without correction in MuJoCo")
     start = time.perf_counter()
-    result = run_experiment(networks, s.grasps, database_specs=list(grasps.columns["object_spec"]), options=s.reach,
-                            progress=_progress(log, 2 * len(s.grasps)), workers=s.workers,
-                            renders={index: png for index, (png, _) in renders.items()})
+    with log.progress("runs", 2 * len(s.grasps)) as bar:
+        result = run_experiment(networks, s.grasps, database_specs=list(grasps.columns["object_spec"]),
+                                options=s.reach, progress=bar, workers=s.workers,
+                                renders={index: png for index, (png, _) in renders.items()})
     wall = time.perf_counter() - start
     with atomic_open(path, "w") as handle:
         json.dump({**result.to_dict(), "wall_time_s": wall}, handle, indent=2)
@@ -295,14 +289,19 @@ def run_paper1(out: Path, figures: Path, settings: Paper1Settings, log: Log) -> 
     """Run paper 1's pipeline into ``out`` (figures into ``figures``); return its metrics and report sections."""
     s = settings
     folder = out / "demonstrations"
-    specs = _demonstrate(folder, s, log)
-    grasps = _map(out / "robot_grasps.h5", folder, specs, s.workers, log)
-    networks = _networks(out / "mnn.h5", grasps, s, log)
-    evaluation = evaluate_grasp_networks(networks)
+    with log.step("paper 1: demonstrate"):
+        specs = _demonstrate(folder, s, log)
+    with log.step("paper 1: map"):
+        grasps = _map(out / "robot_grasps.h5", folder, specs, s.workers, log)
+    with log.step("paper 1: networks"):
+        networks = _networks(out / "mnn.h5", grasps, s, log)
+        evaluation = evaluate_grasp_networks(networks)
     renders = _render_choice(s.grasps, figures, s.reach.hold_time)
-    experiment, experiment_time = _experiment(out / "experiment.json", networks, grasps, renders, s, log)
-    log("figures: paper 1's figure 3 and the mapping errors")
-    made = _figures(figures, grasps, evaluation, log)
+    with log.step("paper 1: experiment"):
+        experiment, experiment_time = _experiment(out / "experiment.json", networks, grasps, renders, s, log)
+    with log.step("paper 1: figures"):
+        log("figures: paper 1's figure 3 and the mapping errors")
+        made = _figures(figures, grasps, evaluation, log)
     made += [(png, caption, 480) for png, caption in renders.values()]
 
     metrics = {
@@ -344,11 +343,21 @@ def run_paper1(out: Path, figures: Path, settings: Paper1Settings, log: Log) -> 
              "Experiment: the arm reaches the networks' palm pose along a straight quintic path, approaches until the "
              "hand touches the object and closes it, with the synergy-space control and its motor effort thresholds "
              f"(correction) or straight to the networks' target (without); then the test: {_lift_and_hold(s.reach)}."],
-            tables=[(["quantity", "mean", "max"], _mapping_rows(metrics["mapping"])),
-                    (["ensemble", "best network", "mean network", "worst network", "averaged output",
-                      "best / averaged"], network_rows),
-                    (["object", "grasp", "seen in training", "palm error [mm]", "[deg]", "held",
-                      "held without correction", "object rise [mm]"], experiment_rows)],
+            tables=[
+                Table(["quantity", "mean", "max"], _mapping_rows(metrics["mapping"]),
+                      f"Mapping errors over the {metrics['demonstrations']['count']} demonstrations."),
+                Table(["ensemble", "best network", "mean network", "worst network", "averaged output",
+                       "best / averaged [-]"], network_rows,
+                      f"Held-out MSE of the {metrics['networks']['networks']} networks of each ensemble and of their "
+                      "averaged output: hand in [rad^2] (3 synergy coefficients), arm in alpha_p [m^2] and alpha_eps "
+                      f"[-] (mixed); {metrics['networks']['held_out_rows']} held-out grasps."),
+                Table(["object", "grasp", "seen in training", "palm error [mm]", "palm error [deg]", "held",
+                       "held without correction", "object rise [mm]"], experiment_rows,
+                      f"The {len(experiment.grasps)} reach-to-grasps. Palm error: the palm's pose when the hand "
+                      "closes against the networks' planned pose. Object rise: the object's height at the end of "
+                      "the hold over its start, with the correction; it is negative when the object fell off the "
+                      "table."),
+            ],
             figures=made,
         ),
     ]

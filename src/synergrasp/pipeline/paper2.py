@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 
 from synergrasp.generate import generate_grasps
+from synergrasp.generate.engine import DEFAULT_RESTARTS
+from synergrasp.grasp.contacts import Tolerances
 from synergrasp.grasp.record import GraspSet
 from synergrasp.graspable.service import (
     GMR_METHOD,
@@ -34,10 +36,10 @@ from synergrasp.io import GraspWriter, read_grasps, read_model, write_grasps, wr
 from synergrasp.objects import get_object
 from synergrasp.pipeline.foundation import Log, draw_once
 from synergrasp.report import figures as fig
-from synergrasp.report.html import Section
+from synergrasp.report.html import Section, Table
 from synergrasp.robots import load_robot
 from synergrasp.sim.render import render_grasp_grid
-from synergrasp.sim.validate import validate_grasp_set
+from synergrasp.sim.validate import ValidationOptions, validate_grasp_set
 
 
 PAPER = {
@@ -91,19 +93,6 @@ def _complete(path: Path) -> GraspSet | None:
     return grasps if bool(grasps.attrs.get("complete", True)) and not grasps.attrs.get("interrupted", False) else None
 
 
-def _progress(log: Log, label: str) -> Callable[[int, int], None]:
-    """A progress callback that logs every tenth of the work."""
-    shown = {"tenth": -1}
-
-    def report(done: int, total: int) -> None:
-        tenth = int(10 * done / max(total, 1))
-        if tenth > shown["tenth"]:
-            shown["tenth"] = tenth
-            log(f"  {label}: {done}/{total}")
-
-    return report
-
-
 def _generate(out: Path, s: Paper2Settings, hand, obj, log: Log) -> tuple[GraspSet, float | None]:
     path = out / "grasps.h5"
     grasps = _complete(path)
@@ -121,9 +110,10 @@ def _generate(out: Path, s: Paper2Settings, hand, obj, log: Log) -> tuple[GraspS
         writer.append(chunk)
 
     start = time.perf_counter()
-    grasps = generate_grasps(hand, obj, positions=s.positions, orientations=s.orientations, seed=s.seed,
-                             workers=s.workers, progress=_progress(log, "trials"), checkpoint=checkpoint,
-                             hand_name=s.hand, object_name=s.object)
+    with log.progress("trials", s.positions * s.orientations) as bar:
+        grasps = generate_grasps(hand, obj, positions=s.positions, orientations=s.orientations, seed=s.seed,
+                                 workers=s.workers, progress=bar, checkpoint=checkpoint, hand_name=s.hand,
+                                 object_name=s.object)
     wall = time.perf_counter() - start
     interrupted = bool(grasps.attrs.get("interrupted", False))
     write_grasps(path, grasps, {"complete": not interrupted, "wall_time_s": wall})
@@ -141,7 +131,8 @@ def _learn(path: Path, grasps: GraspSet, log: Log, **options: Any):
         except FileFormatError:
             pass
     log(f"learn: {options.get('method', 'synergy')} model from {int(grasps.feasible.sum())} feasible grasps")
-    model = learn_grasp_model(grasps, **options)
+    with log.progress("mixtures fitted") as bar:
+        model = learn_grasp_model(grasps, progress=bar, **options)
     write_model(path, model_to_data(model, hand=grasps.hand, object=grasps.object, joint_names=grasps.joint_names))
     return model
 
@@ -154,9 +145,10 @@ def _synthesize(path: Path, model, hand, obj, s: Paper2Settings, log: Log, *, pa
         log(f"synthesize: {path} exists, kept")
         return grasps
     log(f"synthesize: {s.trials} trials, starts in a {s.radius} m ball, preshapes refined into grasps ({path.name})")
-    run = synthesize_grasps(model, hand, obj, hand_name=s.hand, object_name=s.object, n_trials=s.trials,
-                            radius=s.radius, seed=s.seed, record_path=paths, refine=True,
-                            refine_options=refine_options)
+    with log.progress("refinement attempts") as bar:
+        run = synthesize_grasps(model, hand, obj, hand_name=s.hand, object_name=s.object, n_trials=s.trials,
+                                radius=s.radius, seed=s.seed, record_path=paths, refine=True,
+                                refine_options={**(refine_options or {}), "progress": bar})
     write_grasps(path, run.grasps)
     return run.grasps
 
@@ -172,7 +164,8 @@ def _validate(path: Path, grasps: GraspSet, hand, obj, s: Paper2Settings, log: L
         log(f"validate: {path} already has its physics column, kept")
         return grasps
     log(f"validate: {len(grasps)} grasps of {path.name} in MuJoCo (close, then gravity in 6 directions)")
-    validated, _ = validate_grasp_set(grasps, hand, obj, workers=s.workers or 2, progress=_progress(log, "grasps"))
+    with log.progress("grasps", len(grasps)) as bar:
+        validated, _ = validate_grasp_set(grasps, hand, obj, workers=s.workers, progress=bar)
     write_grasps(path, validated)
     return validated
 
@@ -226,6 +219,7 @@ def _figures(figures: Path, hand, obj, grasps: GraspSet, model, synth: GraspSet,
 def _comparison(gen: dict, summary, synth: dict, gmr: dict, generate_time: float | None) -> list[list[object]]:
     """Rows of (quantity, paper, ours, note)."""
     feasible, trials = PAPER["feasible"]
+    t = Tolerances()
     variance = float(sum(summary.explained_variance_ratio))
 
     def pm(value: dict) -> str:
@@ -235,7 +229,8 @@ def _comparison(gen: dict, summary, synth: dict, gmr: dict, generate_time: float
     rows = [
         ["feasible generated grasps", f"{feasible}/{trials} ({feasible / trials:.1%})",
          f"{gen['feasible']}/{gen['trials']} ({gen['feasible'] / gen['trials']:.1%})",
-         "ours: exact checks (penetration <= 1 mm, >= 3 link contacts within 2 mm, epsilon > 0), up to 8 rolled "
+         f"ours: exact checks (penetration <= {1e3 * t.penetration:g} mm, >= {t.min_contacts} link contacts within "
+         f"{1e3 * t.contact_distance:g} mm, epsilon > 0), up to {1 + DEFAULT_RESTARTS} rolled "
          "starts per trial" + (f"; {generate_time:.0f} s" if generate_time else "")],
         ["variance of 3 synergies", "> 90 %", f"{variance:.1%}",
          "the paper's Barrett posture set is not public; ours comes from our generated grasps"],
@@ -258,6 +253,10 @@ def _comparison(gen: dict, summary, synth: dict, gmr: dict, generate_time: float
          pm(synth["distance_init_nearest_center_m"]), "the GMR baseline's projection moves this far"],
         ["GMR baseline time per trial [ms]", f"about {PAPER['gmr_time_ms']:.0f}",
          f"{gmr['time_per_trial_ms']:.4f} (batch of {gmr['trials']})", "batched conditional means"],
+        ["GMR baseline: reached the likelihood threshold", "not given", f"{gmr['reached']}/{gmr['trials']}",
+         "the projected and regressed grasp's likelihood under the joint-space GMM, against its training threshold"],
+        ["GMR baseline: kinematically feasible", "not given", f"{gmr['kinematically_feasible']}/{gmr['trials']}",
+         "regressed joints within the MJCF limits (the refinement clips them into the limits)"],
     ]
     return rows
 
@@ -267,39 +266,46 @@ def run_paper2(out: Path, figures: Path, settings: Paper2Settings, log: Log) -> 
     s = settings
     hand = load_robot(s.hand)
     obj = get_object(s.object)
-    grasps, generate_time = _generate(out, s, hand, obj, log)
-    model = _learn(out / "model.h5", grasps, log, component_range=s.component_range, random_state=s.seed)
-    # The baseline gets the same number of Gaussians, so both models have the same capacity.
-    gmr_model = _learn(out / "gmr_model.h5", grasps, log, method=GMR_METHOD,
-                       n_components=int(model.space_.n_components_), random_state=s.seed)
-    synth = _synthesize(out / "synth.h5", model, hand, obj, s, log, paths=True)
-    # The baseline's preshapes start centimetres inside the object: refine them to contact without the extra
-    # retries for a high epsilon, which would cost minutes and rarely succeed there.
-    gmr_synth = _synthesize(out / "gmr_synth.h5", gmr_model, hand, obj, s, log, paths=False,
-                            refine_options={"target_epsilon": 0.0})
-
-    synth = _validate(out / "synth.h5", synth, hand, obj, s, log)
-    gmr_synth = _validate(out / "gmr_synth.h5", gmr_synth, hand, obj, s, log)
-    physics_path = out / "grasps_physics.h5"
-    physics = _complete(physics_path)
-    if physics is None or physics.success is None:
-        rng = np.random.default_rng(s.seed)
-        feasible = np.flatnonzero(grasps.feasible)
-        chosen = np.sort(rng.choice(feasible, size=min(s.validate_generated, feasible.size), replace=False))
-        physics = _validate(physics_path, grasps.select(chosen), hand, obj, s, log)
-
-    raw = {}
-    for name, refined in (("synthesized_preshapes", synth), ("gmr_preshapes", gmr_synth)):
-        log(f"validate: the {len(refined)} {name.replace('_', ' ')} as they are, before refinement")
-        raw[name] = _rate(validate_grasp_set(_preshapes(refined), hand, obj, workers=s.workers or 2)[0])
+    with log.step("paper 2: generate"):
+        grasps, generate_time = _generate(out, s, hand, obj, log)
+    with log.step("paper 2: learn"):
+        model = _learn(out / "model.h5", grasps, log, component_range=s.component_range, random_state=s.seed)
+    with log.step("paper 2: learn GMR"):
+        # The baseline gets the same number of Gaussians, so both models have the same capacity.
+        gmr_model = _learn(out / "gmr_model.h5", grasps, log, method=GMR_METHOD,
+                           n_components=int(model.space_.n_components_), random_state=s.seed)
+    with log.step("paper 2: synthesize + refine"):
+        synth = _synthesize(out / "synth.h5", model, hand, obj, s, log, paths=True)
+    with log.step("paper 2: GMR synthesize + refine"):
+        # The baseline's preshapes start centimetres inside the object: refine them to contact without the extra
+        # retries for a high epsilon, which would cost minutes and rarely succeed there.
+        gmr_synth = _synthesize(out / "gmr_synth.h5", gmr_model, hand, obj, s, log, paths=False,
+                                refine_options={"target_epsilon": 0.0})
+    with log.step("paper 2: physics"):
+        synth = _validate(out / "synth.h5", synth, hand, obj, s, log)
+        gmr_synth = _validate(out / "gmr_synth.h5", gmr_synth, hand, obj, s, log)
+        physics_path = out / "grasps_physics.h5"
+        physics = _complete(physics_path)
+        if physics is None or physics.success is None:
+            rng = np.random.default_rng(s.seed)
+            feasible = np.flatnonzero(grasps.feasible)
+            chosen = np.sort(rng.choice(feasible, size=min(s.validate_generated, feasible.size), replace=False))
+            physics = _validate(physics_path, grasps.select(chosen), hand, obj, s, log)
+        raw = {}
+        for name, refined in (("synthesized_preshapes", synth), ("gmr_preshapes", gmr_synth)):
+            log(f"validate: the {len(refined)} {name.replace('_', ' ')} as they are, before refinement")
+            with log.progress("grasps", len(refined)) as bar:
+                raw[name] = _rate(validate_grasp_set(_preshapes(refined), hand, obj, workers=s.workers,
+                                                     progress=bar)[0])
     gen_table = generation_table(grasps, hand)
     synth_table = synthesis_table(synth, hand)
     gmr_table = synthesis_table(gmr_synth, hand)
     summary = learn_summary(model)
     physics_rates = {"generated_feasible": _rate(physics), "synthesized": _rate(synth),
                      "gmr_synthesized": _rate(gmr_synth), **raw}
-    log("figures: paper 2's figures 1-6 and the physics grid")
-    made = _figures(figures, hand, obj, grasps, model, synth, physics, log)
+    with log.step("paper 2: figures"):
+        log("figures: paper 2's figures 1-6 and the physics grid")
+        made = _figures(figures, hand, obj, grasps, model, synth, physics, log)
 
     metrics = {
         "generation": gen_table,
@@ -331,6 +337,7 @@ def run_paper2(out: Path, figures: Path, settings: Paper2Settings, log: Log) -> 
          f"{table['contacts_ok_fraction']:.0%}", f"{table['epsilon_positive_fraction']:.0%}"]
         for name, table in (("generated", gen_table), ("synthesized", synth_table), ("GMR baseline", gmr_table))
     ]
+    o, t = ValidationOptions(), Tolerances()
     sections = [
         Section(
             "Paper 2: Synergy-level Grasp Synthesis Learning (Barrett hand, spray flask)",
@@ -346,13 +353,22 @@ def run_paper2(out: Path, figures: Path, settings: Paper2Settings, log: Log) -> 
              "fingers need not touch the surface, and many lie inside the object. Each preshape is refined into a "
              "grasp in contact: fingers opened, backed off along the approach axis until clear, approached until "
              "touching and closed (orientation and spread kept; retried on shifted approach lines when the grasp "
-             "is weak); the exact checks below are of the refined grasps. Physics (MuJoCo, friction 0.5): the hand "
-             "is backed off 2 cm, approaches and closes with force-limited motors (the Barrett TorqueSwitch "
-             "emulated) while the object rests in place, then gravity is applied along 6 directions for 1 s each; "
-             "a grasp holds if the object stays within 2 cm and 15 degrees of its pose relative to the hand. "
-             "Neither paper tests this."],
-            tables=[(["grasps", "feasible", "penetration <= 1 mm", ">= 3 contacts", "epsilon > 0"], checks_rows),
-                    (["grasps tested in physics", "count", "held"], physics_rows)],
+             "is weak); the exact checks below are of the refined grasps. Physics (MuJoCo, friction "
+             f"{o.friction:g}): the hand is backed off {100 * o.execution.retreat:g} cm, approaches and closes with "
+             "force-limited motors (the Barrett TorqueSwitch emulated) while the object rests in place, then gravity "
+             f"is applied along 6 directions for {o.test_time:g} s each; a grasp holds if the object stays within "
+             f"{100 * o.max_translation:g} cm and {np.rad2deg(o.max_rotation):g} degrees of its pose relative to the "
+             "hand. Neither paper tests this."],
+            tables=[
+                Table(["grasps", "feasible", f"penetration <= {1e3 * t.penetration:g} mm",
+                       f">= {t.min_contacts} contacts", "epsilon > 0"], checks_rows,
+                      "Exact checks on the exact object, which stays fixed: 'feasible' passes all three. They are "
+                      "geometric; physics asks more (the motors must squeeze the object and the grip must resist "
+                      "gravity in every direction), so a feasible grasp can still drop below."),
+                Table(["grasps tested in physics", "count", "held"], physics_rows,
+                      "Physics verdicts of the same grasps; the preshapes are tested as synthesized, before "
+                      "refinement."),
+            ],
             figures=made,
         ),
     ]

@@ -7,30 +7,39 @@ from pathlib import Path
 
 from synergrasp import __version__
 from synergrasp._validation import check_choice
+from synergrasp.environment import run_environment
 from synergrasp.io import atomic_open
-from synergrasp.pipeline.foundation import Log, robots_section
+from synergrasp.pipeline.foundation import robots_section
 from synergrasp.pipeline.paper1 import Paper1Settings, run_paper1
 from synergrasp.pipeline.paper2 import Paper2Settings, run_paper2
+from synergrasp.progress import Console
 from synergrasp.report.html import Section, write_report
 
 PAPERS = (1, 2)
+EXPECTED_MINUTES = {None: 10, 1: 3, 2: 7}
+"""[min] how long a fresh run takes on the 2-core reference machine of docs/benchmarks.md, by ``paper``."""
 
 
 def run_demo(out: str | Path, *, paper: int | None = None, paper1: Paper1Settings | None = None,
-             paper2: Paper2Settings | None = None, log: Log = print) -> dict:
+             paper2: Paper2Settings | None = None, console: Console | None = None) -> dict:
     """Run the demo into folder ``out`` (created if needed) and return the metrics also written to metrics.json.
 
     Args:
         paper: 1 or 2 runs that paper's pipeline only; None runs both, then checks and renders the built-in robots.
         paper1: settings of paper 1's run (default: the paper's protocol, SVH on the LWR, its 10 grasps).
         paper2: settings of paper 2's run (default: the paper's protocol on the Barrett hand and the spray flask).
+        console: where the run reports its steps and progress (default: standard output); the steps' wall times
+            also go into the metrics (``step_seconds``).
     """
     if paper is not None:
         check_choice("paper", paper, PAPERS)
     out = Path(out)
     figures = out / "figures"
     figures.mkdir(parents=True, exist_ok=True)
-    metrics: dict = {"synergrasp_version": __version__}
+    log = console or Console()
+    log(f"synergrasp demo into {out}: about {EXPECTED_MINUTES[paper]} min on a 2-core machine (docs/benchmarks.md); "
+        "steps already finished in this folder are kept")
+    metrics: dict = {"synergrasp_version": __version__, "environment": run_environment()}
     sections: list[Section] = []
     if paper in (None, 1):
         metrics["paper1"], p1_sections = run_paper1(out, figures, paper1 or Paper1Settings(), log)
@@ -39,12 +48,17 @@ def run_demo(out: str | Path, *, paper: int | None = None, paper1: Paper1Setting
         metrics["paper2"], p2_sections = run_paper2(out, figures, paper2 or Paper2Settings(), log)
         sections += p2_sections
     if paper is None:
-        checks, section = robots_section(figures, log)
+        with log.step("robots"):
+            checks, section = robots_section(figures, log)
         metrics["robots"] = checks
         sections.append(section)
+    metrics["step_seconds"] = dict(log.steps)
     with atomic_open(out / "metrics.json", "w") as handle:
         json.dump(metrics, handle, indent=2, default=float)
     write_report(out / "report.html", "synergrasp demo",
                  f"synergrasp {__version__}: the papers' pipelines on the built-in defaults", sections)
+    log("step times:")
+    for line in log.step_table():
+        log(line)
     log(f"done: {out / 'report.html'}")
     return metrics

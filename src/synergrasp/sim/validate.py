@@ -27,7 +27,7 @@ from dataclasses import dataclass, field, replace
 import mujoco
 import numpy as np
 
-from synergrasp._validation import as_grasp_batch, check_int, check_positive
+from synergrasp._validation import as_grasp_batch, check_int, check_positive, check_workers
 from synergrasp.errors import InvalidParameterError
 from synergrasp.grasp.record import GraspSet
 from synergrasp.objects.base import GraspObject
@@ -297,7 +297,7 @@ def validate_grasps(
     joints: np.ndarray,
     *,
     options: ValidationOptions | None = None,
-    workers: int = 1,
+    workers: int | None = None,
     chunk: int = 16,
     progress: Callable[[int, int], None] | None = None,
 ) -> ValidationResult:
@@ -310,13 +310,13 @@ def validate_grasps(
         rotation: (N, 3, 3) grasp ``R_object_root``.
         joints: (N, nj) grasp joints [rad].
         options: physics and test settings (default :class:`ValidationOptions`()).
-        workers: processes; 1 runs here (one compiled model per process either way).
+        workers: processes (None: all cores; 1 runs here; one compiled model per process either way).
         chunk: grasps per task sent to a worker process.
         progress: called as ``progress(done, total)`` after every chunk.
     """
     options = options or ValidationOptions()
     position, rotation, joints = as_grasp_batch(position, rotation, joints, hand.nj)
-    workers = check_int("workers", workers, minimum=1)
+    workers = check_workers(workers)
     chunk = check_int("chunk", chunk, minimum=1)
     total = len(position)
     start = time.perf_counter()
@@ -359,7 +359,7 @@ def validate_grasps(
 
 
 def validate_grasp_set(grasps: GraspSet, hand: RobotModel, obj: GraspObject, *,
-                       options: ValidationOptions | None = None, workers: int = 1,
+                       options: ValidationOptions | None = None, workers: int | None = None,
                        progress: Callable[[int, int], None] | None = None) -> tuple[GraspSet, ValidationResult]:
     """Validate every row of a grasp set; return the set with its ``success`` column (replaced) and the result.
 
