@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from synergrasp.robots import builtin_robot_names, load_robot
-from synergrasp.robots.kinematics import body_poses, site_jacobians, site_poses
+from synergrasp.robots.kinematics import body_poses, site_jacobians, site_poses, site_poses_and_jacobians
 from synergrasp.robots.model import compile_model
 
 # Small models that exercise what the kinematics must get right: body offsets with rotations, two joints in one body,
@@ -119,6 +119,21 @@ def test_single_configuration_equals_batch_of_one_and_subset_equals_all(make):
     names = model.tree.site_names[-1:]
     subset = site_poses(model, q, names)
     np.testing.assert_allclose(subset.position[:, 0], every.position[:, -1], atol=1e-15)
+
+
+@pytest.mark.parametrize("make", MODELS)
+def test_poses_and_jacobians_in_one_pass_are_those_of_two(make):
+    model = make()
+    q = _random_q(model, np.random.default_rng(5), 4)
+    names = model.tree.site_names[::2]
+    poses, jacobians = site_poses_and_jacobians(model, q, names, actuated=True)
+    alone = site_poses(model, q, names)
+    np.testing.assert_array_equal(poses.position, alone.position)
+    np.testing.assert_array_equal(poses.rotation, alone.rotation)
+    np.testing.assert_array_equal(jacobians, site_jacobians(model, q, names, actuated=True))
+    single, jacobian = site_poses_and_jacobians(model, q[2], names)
+    np.testing.assert_array_equal(single.position, alone.position[2])
+    np.testing.assert_array_equal(jacobian, site_jacobians(model, q, names)[2])
 
 
 @pytest.mark.parametrize("make", MODELS)

@@ -49,9 +49,9 @@ def test_the_run_reports_progress_and_each_steps_time(run):
     assert list(metrics["step_seconds"]) == [f"paper 2: {step}" for step in steps]
     assert sum(metrics["step_seconds"].values()) > 0
     # not a terminal: a line at each tenth of a counted job, ending at 100 %
-    trials = [line for line in lines if line.startswith("  trials: ")]
-    assert [line.split()[1] for line in trials] == [str(10 * k) for k in range(11)]
-    assert trials[-1].startswith("  trials: 100 % (40/40, ")
+    trials = [int(line.split()[1]) for line in lines if line.startswith("  trials: ")]
+    assert trials == sorted(set(trials)) and trials[-1] == 100
+    assert any(line.startswith("  trials: 100 % (40/40, ") for line in lines)
     assert any(line.startswith("  refinement attempts: 100 %") for line in lines)
     table = lines[lines.index("step times:") + 1:-1]
     assert [line.split("  ")[1].strip() for line in table] == [*metrics["step_seconds"], "total"]

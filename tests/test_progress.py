@@ -36,6 +36,13 @@ def test_on_a_terminal_the_bar_is_redrawn_in_place_and_ends_with_a_newline():
     assert text.rstrip().split("\r")[-1].startswith(f"validate [{'#' * 30}] 4/4")
 
 
+def test_nothing_is_printed_before_the_first_item_is_done():
+    lines: list[str] = []
+    with Console(write=lines.append).progress("exact checks", 100):
+        pass
+    assert lines == []
+
+
 def test_quiet_prints_nothing_but_still_times_the_steps():
     stream = io.StringIO()
     console = Console(stream, quiet=True, terminal=True)

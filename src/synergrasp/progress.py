@@ -96,7 +96,8 @@ class Progress:
 
     ``with console.progress("validate", n) as bar: ... bar.update(1)``; or pass ``bar`` itself as a
     :data:`ProgressCallback` (``bar(done, total)``), which also sets the total. On a terminal the bar is redrawn in
-    place (at most every :data:`REDRAW_INTERVAL_S`); otherwise a line is printed at each tenth of the work.
+    place (at most every :data:`REDRAW_INTERVAL_S`); otherwise a line is printed at each tenth of the work reached
+    (none before the first item is done).
     """
 
     def __init__(self, label: str, total: int, console: Console):
@@ -149,6 +150,6 @@ class Progress:
             self.console.stream.flush()
             return
         tenths = int(10 * fraction)
-        if tenths > self._tenths_shown and (self.done > 0 or force):
+        if tenths > self._tenths_shown and self.done > 0:  # nothing until work is done: an early error stays alone
             self._tenths_shown = tenths
             self.console(f"  {self.label}: {10 * tenths:3d} % ({self.done}/{self.total}, {format_duration(elapsed)})")

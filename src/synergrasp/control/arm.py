@@ -193,7 +193,7 @@ class ArmController:
         q = np.asarray(q, dtype=np.float64)
         p, R, J = self.kinematics.pose_and_jacobian(q)
         error = np.concatenate([reference.position[index] - p,
-                                quaternion_error(matrix_to_quat(reference.rotation[index]), matrix_to_quat(R))])
+                                quaternion_error(reference.quaternion[index], matrix_to_quat(R))])
         feedforward = np.concatenate([reference.velocity[index], reference.angular_velocity[index]])
         J_pinv, projector = damped_pseudo_inverse(J[None], s.damping, s.singular_threshold)
         qdot = J_pinv[0] @ (feedforward + self._gain * error) + projector[0] @ (s.posture_gain * (self.rest - q))

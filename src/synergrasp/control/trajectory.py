@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from synergrasp._validation import as_batch, check_positive
-from synergrasp.mapping.rotations import axis_angle_matrix, matrix_log
+from synergrasp.mapping.rotations import axis_angle_matrix, matrix_log, matrix_to_quat
 
 QUINTIC_PEAK_SPEED = 15.0 / 8.0
 """Peak of s_dot in units of L / T for the quintic law (at t = T / 2)."""
@@ -60,6 +60,7 @@ class PoseReference:
     Attributes:
         position: (batch, 3) [m]; velocity: (batch, 3) [m/s]; acceleration: (batch, 3) [m/s^2].
         rotation: (batch, 3, 3); angular_velocity: (batch, 3) [rad/s]; angular_acceleration: (batch, 3) [rad/s^2].
+        quaternion: (batch, 4) the rotations as unit quaternions (w >= 0), for the CLIK orientation error.
     """
 
     position: np.ndarray
@@ -68,6 +69,7 @@ class PoseReference:
     rotation: np.ndarray
     angular_velocity: np.ndarray
     angular_acceleration: np.ndarray
+    quaternion: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -122,4 +124,5 @@ class PoseTrajectory:
             rotation=rotation,
             angular_velocity=turn.s_dot[:, None] * world_axis,
             angular_acceleration=turn.s_ddot[:, None] * world_axis,
+            quaternion=matrix_to_quat(rotation),
         )

@@ -11,6 +11,7 @@ The result's columns and attrs are those of the robot grasp file (``docs/demonst
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,15 +19,16 @@ import numpy as np
 
 from synergrasp.demonstration.human_arm import human_hand_model
 from synergrasp.demonstration.mvnx import read_mvnx
+from synergrasp.demonstration.recording import HandRecording
 from synergrasp.errors import FileFormatError
 from synergrasp.io.demonstration import read_hand_recording
-from synergrasp.mapping.arm import arm_geometry, human_motion, instrumented_arm, map_arm
+from synergrasp.mapping.arm import ArmMapping, arm_geometry, human_motion, instrumented_arm, map_arm
 from synergrasp.mapping.hand import (HUMAN_DIGIT_BASES, R_SVHPALM_HUMANPALM, SVH_DIGIT_BASES, digit_reach, fingertip_clik,
                                      hand_geometry, motor_permutation, scale_fingertips, synergy_clik)
 from synergrasp.mapping.placement import place_grasps
 from synergrasp.mapping.rotations import axis_angle_matrix, matrix_to_quat, quat_to_matrix
 from synergrasp.progress import ProgressCallback
-from synergrasp.robots import load_robot, site_poses
+from synergrasp.robots import RobotModel, load_robot, site_poses
 from synergrasp.synergy import SynergyBasis
 from synergrasp.synergy.arm import CartesianSynergies
 
@@ -88,6 +90,20 @@ def canonical_azimuth(family: tuple[str, ...], grasp_type: tuple[str, ...], posi
     return position, rotation
 
 
+def _map_arms(directory: Path, recording: HandRecording, robot_hand: RobotModel, robot_arm: RobotModel
+              ) -> tuple[ArmMapping, ArmMapping, np.ndarray]:
+    """Both arm mappings of every demonstration's MVNX reach (:func:`synergrasp.mapping.arm.map_arm`)."""
+    mvnx = []
+    for name in recording.arm_recording:
+        if not name:
+            raise FileFormatError(f"{directory / HAND_FILE}: a grasp names no arm recording")
+        mvnx.append(read_mvnx(directory / name))
+    palm_site = site_poses(robot_hand, np.zeros(robot_hand.nj), [robot_hand.palm_site])
+    geometry = arm_geometry(robot_arm, (palm_site.position[0], palm_site.rotation[0]))  # hand base = flange frame
+    motion = human_motion(mvnx, recording.hand_length, R_SVHPALM_HUMANPALM, geometry)
+    return map_arm(robot_arm, motion, geometry)
+
+
 def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str = "kuka_lwr4", *,
                        workers: int | None = 1, progress: ProgressCallback | None = None) -> RobotGrasps:
     """Map every demonstration of ``directory`` onto ``hand`` (SVH) and ``arm`` (7-joint LWR-like arm); ``workers``
@@ -114,9 +130,14 @@ def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str
     mapped_R = R_palm @ R_SVHPALM_HUMANPALM.T
     mapped_p, mapped_R = canonical_azimuth(recording.object_family, recording.grasp_type, recording.palm_position,
                                            mapped_R)
-    placed = place_grasps(hand, recording.object_spec, mapped_p, mapped_R, motors_fit.actuated,
-                          groups=tuple(f"{f}/{t}" for f, t in zip(recording.object_family, recording.grasp_type)),
-                          workers=workers, progress=progress)
+    # The arm mapping does not depend on the placement: it runs in a thread of this process while the placement's
+    # worker processes run (this process only waits for them).
+    with ThreadPoolExecutor(max_workers=1) as thread:
+        arm_mapping = thread.submit(_map_arms, directory, recording, robot_hand, robot_arm)
+        placed = place_grasps(hand, recording.object_spec, mapped_p, mapped_R, motors_fit.actuated,
+                              groups=tuple(f"{f}/{t}" for f, t in zip(recording.object_family, recording.grasp_type)),
+                              workers=workers, progress=progress)
+        direct, human_like, reachable = arm_mapping.result()
     held = placed.held
     if np.count_nonzero(held) < HAND_SYNERGIES + 1:
         raise FileFormatError(f"{directory}: only {np.count_nonzero(held)} of {n} mapped grasps hold in physics; "
@@ -129,16 +150,6 @@ def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str
     arm_basis = CartesianSynergies().fit(placed.palm_position[held], palm_q[held])
     alpha = arm_basis.transform(placed.palm_position, palm_q)
     p_err, o_err = arm_basis.reconstruction_error(placed.palm_position, palm_q)
-    # arm
-    mvnx = []
-    for name in recording.arm_recording:
-        if not name:
-            raise FileFormatError(f"{directory / HAND_FILE}: a grasp names no arm recording")
-        mvnx.append(read_mvnx(directory / name))
-    palm_site = site_poses(robot_hand, np.zeros(robot_hand.nj), [robot_hand.palm_site])
-    geometry = arm_geometry(robot_arm, (palm_site.position[0], palm_site.rotation[0]))  # hand base = flange frame
-    motion = human_motion(mvnx, recording.hand_length, R_SVHPALM_HUMANPALM, geometry)
-    direct, human_like, reachable = map_arm(robot_arm, motion, geometry)
     columns = {
         "object_spec": recording.object_spec, "object_family": recording.object_family,
         "object_dimensions": recording.object_dimensions, "grasp_type": recording.grasp_type,

@@ -32,6 +32,7 @@ import multiprocessing
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -42,7 +43,7 @@ from synergrasp.generate.refine import DEFAULT_CLEARANCE, back_off
 from synergrasp.generate.sdf_grid import GridSignedDistance
 from synergrasp.generate.trials import Trials, open_hand
 from synergrasp.grasp.contacts import evaluate_grasps
-from synergrasp.objects import parse_spec
+from synergrasp.objects import GraspObject, parse_spec
 from synergrasp.progress import ProgressCallback
 from synergrasp.robots import RobotModel, load_robot, site_poses
 from synergrasp.sim.execute import POSTURE_ACTUATORS
@@ -108,8 +109,7 @@ def place_grasp(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rot
     Returns:
         the fields of one :class:`Placement` row, by name.
     """
-    obj = parse_spec(spec)
-    cached = GridSignedDistance.build(obj)
+    obj, cached = _object_and_grid(spec)
     problem = GraspProblem(hand, cached)
     posture = [hand.actuated_names.index(n) for n in _posture_names(hand)]
     thumb = hand.actuated_names.index(THUMB_OPPOSITION) if THUMB_OPPOSITION in hand.actuated_names else None
@@ -163,6 +163,14 @@ def place_grasp(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rot
             "actuated": hand.actuated_from_joints(joints), "joints": joints, "held": held,
             "epsilon": float(checks.epsilon[best]), "shift": shift[best],
             "move": float(np.linalg.norm(palm - palm_position)), "tried": tried, "choice": grid[best]}
+
+
+@lru_cache(maxsize=16)
+def _object_and_grid(spec: str) -> tuple[GraspObject, GridSignedDistance]:
+    """The object of ``spec`` and its cached signed distance, built once per process for the grasps of one object
+    (demonstrations repeat objects, and the group pass places grasps again)."""
+    obj = parse_spec(spec)
+    return obj, GridSignedDistance.build(obj)
 
 
 def _posture_names(hand: RobotModel) -> tuple[str, ...]:

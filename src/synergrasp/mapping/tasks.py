@@ -18,7 +18,7 @@ import numpy as np
 
 from synergrasp.mapping.clik import Residual
 from synergrasp.mapping.rotations import matrix_to_quat, quaternion_error
-from synergrasp.robots import RobotModel, site_jacobians, site_poses
+from synergrasp.robots import RobotModel, site_poses_and_jacobians
 
 
 @dataclass(frozen=True)
@@ -60,8 +60,9 @@ def positions_residual(model: RobotModel, joint_map: JointMap, sites: Sequence[s
 
     def residual(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         q = joint_map.joints(z)
-        position = site_poses(model, q, sites).position
-        J = site_jacobians(model, q, sites)[:, :, :3] @ joint_map.matrix
+        poses, jacobians = site_poses_and_jacobians(model, q, sites)
+        position = poses.position
+        J = jacobians[:, :, :3] @ joint_map.matrix
         error = (targets - position).reshape(len(z), -1)
         return error, J.reshape(len(z), -1, J.shape[-1])
 
@@ -85,8 +86,8 @@ def pose_residual(
 
     def residual(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         q = joint_map.joints(z)
-        pose = site_poses(model, q, [site])
-        J = site_jacobians(model, q, [site])[:, 0] @ joint_map.matrix
+        pose, jacobians = site_poses_and_jacobians(model, q, [site])
+        J = jacobians[:, 0] @ joint_map.matrix
         errors, rows = [], []
         if position_d is not None:
             errors.append(position_d - pose.position[:, 0])

@@ -15,11 +15,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-import trimesh
 
 from synergrasp._validation import as_batch, check_choice, check_int
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # trimesh is imported where it is used: it takes seconds to load and most runs never need it
+    import trimesh
+
+if TYPE_CHECKING:  # trimesh is imported where it is used: it takes seconds to load and most runs never need it
     from synergrasp.objects.mujoco_geometry import GeomRecord
 
 EXPORT_FORMATS = ("obj", "stl", "ply")
@@ -165,6 +167,7 @@ class GraspObject(abc.ABC):
         distance by a few Newton steps; normals are the signed distance's gradient there.
         Returns :class:`SurfaceSamples` ``(points (n, 3) [m], normals (n, 3))``.
         """
+        import trimesh
         n = check_int("n", n, minimum=0)
         points, _ = trimesh.sample.sample_surface(self._trimesh, n, seed=seed)
         return self._project_to_surface(np.asarray(points, dtype=np.float64))

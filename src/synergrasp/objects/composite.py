@@ -5,14 +5,17 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from synergrasp.errors import InvalidParameterError
 from synergrasp.objects._frames import IDENTITY_QUAT, ORIGIN
 from synergrasp.objects.base import AABB, GraspObject, as_points
 from synergrasp.objects.mujoco_geometry import GeomRecord
+
+if TYPE_CHECKING:  # trimesh is imported where it is used: it takes seconds to load and most runs never need it
+    import trimesh
 
 
 @dataclass(frozen=True, init=False)
@@ -85,6 +88,7 @@ class Union(GraspObject):
         return Union(part.transformed(position, quat) for part in self.parts)
 
     def _build_trimesh(self) -> trimesh.Trimesh:
+        import trimesh
         meshes = [part.to_trimesh() for part in self.parts]
         if len(meshes) == 1:
             return meshes[0]

@@ -8,6 +8,7 @@ directory only costs the recomputation.
 
 from __future__ import annotations
 
+
 import hashlib
 import os
 import tempfile
@@ -16,10 +17,10 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
-import trimesh
 
 from synergrasp._validation import check_positive
 from synergrasp.errors import MeshError
+
 
 COACD_THRESHOLD = 0.08
 """CoACD's concavity threshold (smaller: more, tighter pieces; slower)."""
@@ -77,6 +78,7 @@ def _store(path: Path, pieces: tuple[ConvexPiece, ...]) -> None:
 
 
 def _run_coacd(vertices: np.ndarray, faces: np.ndarray, threshold: float) -> tuple[ConvexPiece, ...]:
+    import trimesh
     import coacd
 
     coacd.set_log_level("error")

@@ -6,9 +6,9 @@ import os
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from synergrasp._validation import check_choice, check_int, check_positive
 from synergrasp.errors import InvalidParameterError, MeshError
@@ -17,6 +17,9 @@ from synergrasp.objects.base import AABB, GraspObject, SurfaceSamples
 from synergrasp.objects.decomposition import convex_decomposition
 from synergrasp.objects.mesh_distance import MeshDistanceField
 from synergrasp.objects.mujoco_geometry import GeomRecord
+
+if TYPE_CHECKING:  # trimesh is imported where it is used: it takes seconds to load and most runs never need it
+    import trimesh
 
 MESH_FORMATS = ("obj", "stl", "ply")
 """File formats :meth:`Mesh.from_file` reads."""
@@ -53,6 +56,7 @@ class Mesh(GraspObject):
     _solid: trimesh.Trimesh = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        import trimesh
         vertices = np.array(self.vertices, dtype=np.float64)
         faces = np.array(self.faces, dtype=np.int64)
         if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3:
@@ -92,6 +96,7 @@ class Mesh(GraspObject):
         vertices, dropping degenerate faces, filling holes, fixing winding); MeshError names the file if the file
         is missing, unreadable, empty or still not a closed solid.
         """
+        import trimesh
         path = Path(path)
         scale = check_positive("scale", scale)
         check_choice("recenter", recenter, RECENTER_CHOICES)
@@ -140,6 +145,7 @@ class Mesh(GraspObject):
 
     def sample_surface(self, n: int, seed: int | None = 0) -> SurfaceSamples:
         """``n`` area-weighted random points on the mesh (n, 3) [m] and their face normals (n, 3)."""
+        import trimesh
         n = check_int("n", n, minimum=0)
         points, face_index = trimesh.sample.sample_surface(self._solid, n, seed=seed)
         return SurfaceSamples(np.asarray(points), np.asarray(self._solid.face_normals[face_index]))
@@ -193,6 +199,7 @@ class Mesh(GraspObject):
 
 def _repaired_solid(mesh: trimesh.Trimesh, source: str) -> trimesh.Trimesh:
     """A processed copy of ``mesh`` that is a watertight, outward-oriented solid, or MeshError naming ``source``."""
+    import trimesh
     if len(mesh.faces) == 0:
         raise MeshError(f"mesh {source} holds no triangles")
     if not np.all(np.isfinite(mesh.vertices)):

@@ -16,9 +16,9 @@ nearest candidate feature.
 
 from __future__ import annotations
 
+
 import numpy as np
-import trimesh
-from scipy.spatial import cKDTree
+
 
 INITIAL_CANDIDATES = 16
 MAX_CANDIDATES = 128
@@ -89,6 +89,7 @@ class MeshDistanceField:
     (``R`` above, about 0.6 ``max_edge``) bounds the error of uncertified (far) points."""
 
     def __init__(self, vertices: np.ndarray, faces: np.ndarray, max_edge: float):
+        import trimesh
         vertices, faces = trimesh.remesh.subdivide_to_size(vertices, faces, max_edge=max_edge, max_iter=20)
         self.triangles = vertices[faces]  # (F, 3, 3)
         edges = self.triangles[:, [1, 2, 0]] - self.triangles  # ab, bc, ca
@@ -113,6 +114,8 @@ class MeshDistanceField:
         )
         centroids = self.triangles.mean(axis=1)
         self.error_bound = float(np.max(np.linalg.norm(self.triangles - centroids[:, None], axis=2)))
+        from scipy.spatial import cKDTree  # loaded here: meshes are rare, scipy.spatial slow to import
+
         self.tree = cKDTree(centroids)
 
     def query(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -8,16 +8,18 @@ from __future__ import annotations
 import abc
 import math
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
-from scipy.special import beta
 
 from synergrasp._validation import check_int, check_positive
 from synergrasp.errors import InvalidParameterError
 from synergrasp.objects._frames import IDENTITY_QUAT, ORIGIN, check_pose, homogeneous, quat_multiply, quat_to_matrix
 from synergrasp.objects.base import AABB, GraspObject
 from synergrasp.objects.mujoco_geometry import GeomRecord
+
+if TYPE_CHECKING:  # trimesh is imported where it is used: it takes seconds to load and most runs never need it
+    import trimesh
 
 CIRCLE_SECTIONS = 128
 """Segments around a full circle in exported meshes (radial error below radius * 3e-4)."""
@@ -175,6 +177,7 @@ class Sphere(Primitive):
         return 4.0 / 3.0 * math.pi * self.radius**3
 
     def _local_trimesh(self) -> trimesh.Trimesh:
+        import trimesh
         return trimesh.creation.icosphere(subdivisions=SPHERE_SUBDIVISIONS, radius=self.radius)
 
     def _local_geom(self) -> GeomRecord:
@@ -224,6 +227,7 @@ class Box(Primitive):
         return float(8.0 * np.prod(self.half_extents))
 
     def _local_trimesh(self) -> trimesh.Trimesh:
+        import trimesh
         return trimesh.creation.box(extents=2.0 * np.asarray(self.half_extents))
 
     def _local_geom(self) -> GeomRecord:
@@ -295,6 +299,7 @@ class Cylinder(Primitive):
         return math.pi * self.radius**2 * self.height - 2.0 * (square - quarter_disc)
 
     def _local_trimesh(self) -> trimesh.Trimesh:
+        import trimesh
         if self.edge_radius == 0:
             return trimesh.creation.cylinder(radius=self.radius, height=self.height, sections=CIRCLE_SECTIONS)
         radius, half = self._core
@@ -351,6 +356,7 @@ class Capsule(Primitive):
         return math.pi * self.radius**2 * self.length + 4.0 / 3.0 * math.pi * self.radius**3
 
     def _local_trimesh(self) -> trimesh.Trimesh:
+        import trimesh
         return trimesh.creation.capsule(
             height=self.length, radius=self.radius, count=[CIRCLE_SECTIONS, CIRCLE_SECTIONS // 2]
         )
@@ -461,17 +467,21 @@ class Superquadric(Primitive):
     def volume(self) -> float:
         """Volume [m^3]: 2 a b c e1 e2 B(e1/2 + 1, e1) B(e2/2, e2/2) (Jaklic, Leonardis, Solina 2000)."""
         e1, e2 = self.e1, self.e2
+        from scipy.special import beta  # loaded here: scipy.special takes a second to import
+
         return float(2.0 * self.a * self.b * self.c * e1 * e2 * beta(e1 / 2 + 1, e1) * beta(e2 / 2, e2 / 2))
 
     def tessellate(self, subdivisions: int = SPHERE_SUBDIVISIONS) -> trimesh.Trimesh:
         """A watertight mesh in the object frame: an icosphere of ``subdivisions`` projected radially onto the
         surface (20 * 4^subdivisions triangles)."""
+        import trimesh
         sphere = trimesh.creation.icosphere(subdivisions=check_int("subdivisions", subdivisions, minimum=0, maximum=8))
         mesh = trimesh.Trimesh(self._surface_from_directions(np.asarray(sphere.vertices)), sphere.faces)
         mesh.apply_transform(homogeneous(self.position, self.quat))
         return mesh
 
     def _local_trimesh(self) -> trimesh.Trimesh:
+        import trimesh
         sphere = trimesh.creation.icosphere(subdivisions=SPHERE_SUBDIVISIONS)
         return trimesh.Trimesh(self._surface_from_directions(np.asarray(sphere.vertices)), sphere.faces)
 

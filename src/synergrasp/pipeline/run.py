@@ -38,7 +38,7 @@ def run_demo(out: str | Path, *, paper: int | None = None, paper1: Paper1Setting
     figures.mkdir(parents=True, exist_ok=True)
     log = console or Console()
     log(f"synergrasp demo into {out}: about {EXPECTED_MINUTES[paper]} min on a 2-core machine (docs/benchmarks.md); "
-        "steps already finished in this folder are kept")
+        "the steps already done in this folder are reused")
     metrics: dict = {"synergrasp_version": __version__, "environment": run_environment()}
     sections: list[Section] = []
     if paper in (None, 1):

@@ -1,6 +1,7 @@
 """Robot descriptions: built-in MJCF hands and arms, the immutable model, and batched kinematics."""
 
-from synergrasp.robots.kinematics import SitePoses, body_poses, point_jacobians, site_jacobians, site_poses, site_positions
+from synergrasp.robots.kinematics import (SitePoses, body_poses, point_jacobians, site_jacobians, site_poses,
+                                         site_poses_and_jacobians, site_positions)
 from synergrasp.robots.model import MODELS_DIR, RobotModel, builtin_robot_names, compile_model, load_robot
 
 __all__ = [
@@ -14,5 +15,6 @@ __all__ = [
     "point_jacobians",
     "site_jacobians",
     "site_poses",
+    "site_poses_and_jacobians",
     "site_positions",
 ]

@@ -166,10 +166,18 @@ def site_poses(
     """
     q, single = as_batch("q", q, (model.nj,))
     index = _site_indices(model, sites)
+    state = _forward(model, q, _needed_bodies(model, model.tree.site_body[index]), track_joints=False)
+    position, rotation = _site_poses_of(model, state, index, q.shape[0])
+    position, rotation = _apply_base(position, rotation, base_position, base_rotation, q.shape[0])
+    if single:
+        return SitePoses(position[0], rotation[0])
+    return SitePoses(position, rotation)
+
+
+def _site_poses_of(model: RobotModel, state, index: np.ndarray, batch: int) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (batch, nsite, 3) [m] and rotations (batch, nsite, 3, 3) of sites ``index`` from a forward pass."""
     tree = model.tree
     body_of = tree.site_body[index]
-    state = _forward(model, q, _needed_bodies(model, body_of), track_joints=False)
-    batch = q.shape[0]
     position = np.empty((batch, len(index), 3))
     rotation = np.empty((batch, len(index), 3, 3))
     for b in np.unique(body_of):
@@ -177,10 +185,7 @@ def site_poses(
         position[:, rows] = _body_points(state, int(b), tree.site_pos[index[rows]], batch)
         for k in rows:
             F.materialize_mat(F.matmul(state.body_rotation[int(b)], F.const_mat(tree.site_rot[index[k]])), rotation[:, k])
-    position, rotation = _apply_base(position, rotation, base_position, base_rotation, batch)
-    if single:
-        return SitePoses(position[0], rotation[0])
-    return SitePoses(position, rotation)
+    return position, rotation
 
 
 def site_positions(
@@ -224,10 +229,28 @@ def site_jacobians(model: RobotModel, q: object, sites: Sequence[str] | None = N
     """
     q, single = as_batch("q", q, (model.nj,))
     index = _site_indices(model, sites)
+    state = _forward(model, q, _needed_bodies(model, model.tree.site_body[index]), track_joints=True)
+    J = _site_jacobians_of(model, state, index, q.shape[0], actuated)
+    return J[0] if single else J
+
+
+def site_poses_and_jacobians(model: RobotModel, q: object, sites: Sequence[str] | None = None, *,
+                             actuated: bool = False) -> tuple[SitePoses, np.ndarray]:
+    """:func:`site_poses` and :func:`site_jacobians` of the same sites from one forward pass (the same values)."""
+    q, single = as_batch("q", q, (model.nj,))
+    index = _site_indices(model, sites)
+    state = _forward(model, q, _needed_bodies(model, model.tree.site_body[index]), track_joints=True)
+    position, rotation = _site_poses_of(model, state, index, q.shape[0])
+    J = _site_jacobians_of(model, state, index, q.shape[0], actuated)
+    if single:
+        return SitePoses(position[0], rotation[0]), J[0]
+    return SitePoses(position, rotation), J
+
+
+def _site_jacobians_of(model: RobotModel, state, index: np.ndarray, batch: int, actuated: bool) -> np.ndarray:
+    """Jacobians (batch, nsite, 6, nj or na) of sites ``index`` from a forward pass that tracked the joint axes."""
     tree = model.tree
     body_of = tree.site_body[index]
-    state = _forward(model, q, _needed_bodies(model, body_of), track_joints=True)
-    batch = q.shape[0]
     J = np.zeros((batch, len(index), 6, model.nj))
     for b in np.unique(body_of):
         rows = np.flatnonzero(body_of == b)
@@ -238,9 +261,7 @@ def site_jacobians(model: RobotModel, q: object, sites: Sequence[str] | None = N
             if tree.joint_is_hinge[j]:
                 block[:, :, 3:, j] = _vector(state.joint_axis[int(j)], batch)[:, None, :]
         J[:, rows] = block
-    if actuated:
-        J = J @ model.coupling
-    return J[0] if single else J
+    return J @ model.coupling if actuated else J
 
 
 def point_jacobians(

@@ -298,7 +298,7 @@ def validate_grasps(
     *,
     options: ValidationOptions | None = None,
     workers: int | None = None,
-    chunk: int = 16,
+    chunk: int = 4,
     progress: Callable[[int, int], None] | None = None,
 ) -> ValidationResult:
     """Execute and gravity-test N grasps of ``hand`` on ``obj`` in MuJoCo.
