@@ -26,6 +26,8 @@ from synergrasp.robots.model import RobotModel, body_descends_from
 from synergrasp.sim.scene import (DEFAULT_CONDIM, DEFAULT_DENSITY, DEFAULT_FRICTION, DEFAULT_TIMESTEP, OBJECT_BODY,
                                   add_object, contacts_between, hand_spec, set_grasp_physics)
 
+OBJECT_RGBA = (0.2, 0.45, 0.85, 1.0)
+"""The object's colour in the table scene: blue, apart from the orange arm and the brown table in renders."""
 ARM_JOINTS = ("a1", "a2", "e1", "a3", "a4", "a5", "a6")
 """The LWR 4+'s joints in ``kuka_lwr4_svh`` (the 7 first joints)."""
 HAND_PREFIX = "svh_"
@@ -147,7 +149,7 @@ def table_scene(
     spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05],
                             pos=[0.0, 0.0, FLOOR_HEIGHT], contype=1, conaffinity=1, rgba=[0.8, 0.8, 0.8, 1.0])
     body = add_object(spec, obj.mujoco_geoms(), friction=friction, free=True, density=density, condim=condim,
-                      priority=1)
+                      priority=1, rgba=OBJECT_RGBA)
     c, s = np.cos(object_yaw), np.sin(object_yaw)
     rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     position = np.array([xy[0, 0], xy[0, 1], rest_height(obj)])

@@ -16,8 +16,9 @@ from synergrasp.progress import Console
 from synergrasp.report.html import Section, write_report
 
 PAPERS = (1, 2)
-EXPECTED_MINUTES = {None: 10, 1: 3, 2: 7}
-"""[min] how long a fresh run takes on the 2-core reference machine of docs/benchmarks.md, by ``paper``."""
+EXPECTED_MINUTES = {None: 15, 1: 7, 2: 9}
+"""[min] how long a fresh run took on the 2-core reference machine of docs/benchmarks.md, by ``paper`` (its step
+table: paper 1's steps 6.2 min, paper 2's 8.7 min)."""
 
 
 def run_demo(out: str | Path, *, paper: int | None = None, paper1: Paper1Settings | None = None,
