@@ -268,7 +268,7 @@ def refine_grasps(
         tolerances: the exact checks' thresholds (default :class:`Tolerances`()).
         cached: a cached signed distance of ``obj`` for the back-off, approach and close loops (default: built here,
             :class:`GridSignedDistance`, a few seconds for a composite object).
-        progress: called as ``progress(done, total)`` after each attempt (and the polish) over all the grasps.
+        progress: called as ``progress(done, total)`` with the attempts (and the polish) done so far.
     """
     position, rotation, joints = as_grasp_batch(position, rotation, joints, hand.nj)
     check_positive("clearance", clearance)
@@ -332,6 +332,8 @@ def refine_grasps(
                                         rows, key, clearance)
         known = lines[key]
         at = known["index"][rows]
+        if np.any(at < 0):  # cannot happen: grasps only ever leave the pending set
+            raise RuntimeError("refine_grasps: a pending grasp was not on its approach line's first attempt")
         turned, backed = known["rotation"][at], known["back_off"][at]
         stopped, witness = known["position"][at], known["witness"][at]
         if standoff > 0:
