@@ -152,4 +152,5 @@ class Progress:
         tenths = int(10 * fraction)
         if tenths > self._tenths_shown and self.done > 0:  # nothing until work is done: an early error stays alone
             self._tenths_shown = tenths
-            self.console(f"  {self.label}: {10 * tenths:3d} % ({self.done}/{self.total}, {format_duration(elapsed)})")
+            counts = f"{self.done}/{self.total}, {format_duration(elapsed)}"
+            self.console(f"  {self.label}: {100 * fraction:3.0f} % ({counts})")
