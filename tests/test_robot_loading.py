@@ -68,6 +68,30 @@ def test_sidecar_errors_name_what_is_wrong(tmp_path):
     sidecar.write_text("palm_site = [unclosed\n")
     with pytest.raises(ModelError, match="not valid TOML"):
         load_robot(path)
+    sidecar.write_text('posture_actuators = ["spreed"]\n')
+    with pytest.raises(NotFoundError, match="unknown actuator 'spreed'"):
+        load_robot(path)
+    sidecar.write_text('clutch_couplings = ["nothing"]\n')
+    with pytest.raises(NotFoundError, match="unknown equality 'nothing'"):
+        load_robot(path)
+    sidecar.write_text('backdrivable = "no"\n')
+    with pytest.raises(ModelError, match="backdrivable must be true or false"):
+        load_robot(path)
+
+
+def test_a_builtin_hand_loaded_by_its_file_keeps_its_traits():
+    from synergrasp.objects import parse_spec
+    from synergrasp.robots.model import MODELS_DIR
+    from synergrasp.sim.scene import physics_scene
+
+    by_name, by_path = load_robot("barrett"), load_robot(MODELS_DIR / "barrett.xml")
+    assert by_name.name != by_path.name  # nothing can be looked up by the name
+    for trait in ("posture_actuators", "backdrivable", "clutch_couplings"):
+        assert getattr(by_path, trait) == getattr(by_name, trait), trait
+    assert by_path.posture_actuators == ("spread",) and not by_path.backdrivable
+    ball = parse_spec("sphere:diameter=0.06")
+    scenes = [physics_scene(hand, ball) for hand in (by_name, by_path)]
+    assert len(scenes[1].switches) == len(scenes[0].switches) == 3  # the TorqueSwitch of each finger
 
 
 def test_unknown_name_lists_the_builtins_and_bad_files_fail_clearly(tmp_path):

@@ -36,7 +36,6 @@ from synergrasp.mapping.rotations import rotation_angle
 from synergrasp.objects import parse_spec
 from synergrasp.robots import load_robot
 from synergrasp.robots.model import RobotModel
-from synergrasp.sim.execute import POSTURE_ACTUATORS
 
 ROBOT = "kuka_lwr4_svh"
 HOME = (0.0, -0.5, 0.0, 1.4, 0.0, -0.9, 0.0)
@@ -67,9 +66,9 @@ class ReachOptions:
             (the LWR senses the contact through its joint torque sensors), instead of pushing on to the planned pose.
         guard_force: [N] total normal force of the hand on the object and the table that stops a guarded approach
             (a finger brushing the object does not).
-        posture: the motors that hold the planned grasp's value from the start (the SVH's thumb opposition and finger
-            spread, as in the physics execution of :mod:`synergrasp.sim.execute`); the others start open (at their
-            lower limits) and close. An opposed thumb stands in front of the object, not inside it.
+        posture: the motors that hold the planned grasp's value from the start; None: the robot sidecar's posture
+            actuators (the SVH's thumb opposition and finger spread, as in the physics execution of
+            :mod:`synergrasp.sim.execute`); the others start open (at their lower limits) and close. An opposed thumb stands in front of the object, not inside it.
         preshape: overrides of the start posture: (motor name, fraction of its range from its lower limit) pairs.
     """
 
@@ -86,7 +85,7 @@ class ReachOptions:
     object_yaw: float = 0.0
     guarded: bool = True
     guard_force: float = 2.0
-    posture: tuple[str, ...] = POSTURE_ACTUATORS["schunk_svh"]
+    posture: tuple[str, ...] | None = None
     preshape: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
@@ -231,8 +230,9 @@ def run_reach(scene: TableScene, networks: GraspNetworks, spec: str, grasp_type:
     if tuple(coupling.motor_names) != scene.motor_names:
         raise InvalidParameterError(f"The networks' hand motors {coupling.motor_names} are not the scene's "
                                     f"{scene.motor_names}.")
+    posture = scene.posture_motors if options.posture is None else options.posture
     open_motors = approach_posture(coupling.motor_lower, coupling.motor_upper, coupling.motor_names, options.preshape,
-                                   planned=prediction.motors, posture=options.posture)
+                                   planned=prediction.motors, posture=posture)
     run.reset(open_motors, coupling.joints(open_motors))
     run.hold(*run.controller.kinematics.pose(run.q), options.settle_time)
     start_object = scene.object_pose(run.data)
@@ -253,7 +253,7 @@ def run_reach(scene: TableScene, networks: GraspNetworks, spec: str, grasp_type:
         synergies = networks.hand_synergies
         hand = SynergyHandController(synergies.mean_, synergies.components_, coupling.motor_lower,
                                      coupling.motor_upper, thresholds, plan.synergies, open_motors, options.hand)
-        state = hand.start(held=np.isin(coupling.motor_names, options.posture))
+        state = hand.start(held=np.isin(coupling.motor_names, posture))
 
         def close(t: float) -> None:
             nonlocal state

@@ -53,6 +53,7 @@ class TableScene:
         arm_servos: (7,) position servo of each arm joint; arm_feedforward: (7,) its torque feed-forward motor.
         hand_servos: (nu,) the SVH servos in the order of ``motor_names`` (the driver's channel order).
         motor_names: (nu,) the SVH's motor (channel) names without the prefix.
+        posture_motors: those of them the robot's sidecar names posture actuators (held, not closed).
         hand_qpos: (nj_hand,) qpos address of each hand joint (``robot.joint_names[7:]`` order).
         palm_site: id of the palm site.
         object_body, object_qpos, object_dof: the free object's body, and its free joint's qpos / qvel address.
@@ -68,6 +69,7 @@ class TableScene:
     arm_feedforward: np.ndarray
     hand_servos: np.ndarray
     motor_names: tuple[str, ...]
+    posture_motors: tuple[str, ...]
     hand_qpos: np.ndarray
     palm_site: int
     object_body: int
@@ -181,6 +183,8 @@ def _table_scene(model: mujoco.MjModel, robot: RobotModel, position: np.ndarray,
         arm_feedforward=np.array([ids(mujoco.mjtObj.mjOBJ_ACTUATOR, n + FEEDFORWARD_SUFFIX) for n in ARM_JOINTS]),
         hand_servos=np.array([ids(mujoco.mjtObj.mjOBJ_ACTUATOR, HAND_PREFIX + n) for n in motor_names]),
         motor_names=motor_names,
+        posture_motors=tuple(n.removeprefix(HAND_PREFIX) for n in robot.posture_actuators
+                             if n.startswith(HAND_PREFIX)),
         hand_qpos=np.array([model.jnt_qposadr[joint(n)] for n in robot.joint_names[len(ARM_JOINTS):]]),
         palm_site=ids(mujoco.mjtObj.mjOBJ_SITE, robot.palm_site),
         object_body=object_body,

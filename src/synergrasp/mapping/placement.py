@@ -46,7 +46,6 @@ from synergrasp.grasp.contacts import evaluate_grasps
 from synergrasp.objects import GraspObject, parse_spec
 from synergrasp.progress import ProgressCallback
 from synergrasp.robots import RobotModel, load_robot, site_poses
-from synergrasp.sim.execute import POSTURE_ACTUATORS
 from synergrasp.sim.validate import GraspTester, ValidationOptions
 
 DEFAULT_SHIFTS = (0.0, 0.015, 0.03, 0.045)
@@ -176,7 +175,7 @@ def _object_and_grid(spec: str) -> tuple[GraspObject, GridSignedDistance]:
 def _posture_names(hand: RobotModel) -> tuple[str, ...]:
     """The posture (non-closing) motors' joint names of ``hand`` (the physics execution's, by actuator name)."""
     m = hand.mj_model
-    names = POSTURE_ACTUATORS.get(hand.name, ())
+    names = hand.posture_actuators
     return tuple(m.joint(int(m.actuator_trnid[m.actuator(n).id, 0])).name for n in names)
 
 

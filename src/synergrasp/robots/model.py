@@ -46,6 +46,9 @@ _SIDECAR_KEYS = {
     "flange_site",
     "max_velocity",
     "description",
+    "posture_actuators",
+    "backdrivable",
+    "clutch_couplings",
 }
 
 
@@ -106,6 +109,12 @@ class RobotModel:
         flange_site: arms: site where a hand mounts.
         max_velocity: arms: (nj,) joint speed limits [rad/s], or None.
         tree: the flattened kinematic tree used by :mod:`synergrasp.robots.kinematics`.
+        posture_actuators: hands: actuators that set the posture (finger spread, thumb opposition) and hold the
+            grasp's value while the others open and close; () closes every actuator.
+        backdrivable: False for drives that hold their position under any load once closed (the Barrett's worm
+            gears): the physics locks the joints after the closing.
+        clutch_couplings: joint equalities (distal follows proximal) that a clutch releases when the proximal link
+            is blocked (the Barrett TorqueSwitch); () for none.
     """
 
     name: str
@@ -128,6 +137,9 @@ class RobotModel:
     max_velocity: np.ndarray | None = field(repr=False)
     tree: KinematicTree = field(repr=False)
     description: str = ""
+    posture_actuators: tuple[str, ...] = ()
+    backdrivable: bool = True
+    clutch_couplings: tuple[str, ...] = ()
 
     @property
     def nj(self) -> int:
@@ -388,6 +400,11 @@ def compile_model(
             raise ModelError(f"{name}: max_velocity must list {len(joint_ids)} values; got {max_velocity.shape[0]}")
         max_velocity = _readonly(max_velocity)
     contact_default = tree.site_names if kind != "arm" else ()
+    posture = _names_of(meta, "posture_actuators", m, mujoco.mjtObj.mjOBJ_ACTUATOR, "actuator", m.nu)
+    clutches = _names_of(meta, "clutch_couplings", m, mujoco.mjtObj.mjOBJ_EQUALITY, "equality", m.neq)
+    backdrivable = meta.get("backdrivable", True)
+    if not isinstance(backdrivable, bool):
+        raise ModelError(f"{name}: sidecar backdrivable must be true or false; got {backdrivable!r}")
     return RobotModel(
         name=name,
         kind=kind,
@@ -409,7 +426,19 @@ def compile_model(
         max_velocity=max_velocity,
         tree=tree,
         description=str(meta.get("description", "")),
+        posture_actuators=posture,
+        backdrivable=backdrivable,
+        clutch_couplings=clutches,
     )
+
+
+def _names_of(meta: dict, key: str, m: mujoco.MjModel, kind: mujoco.mjtObj, label: str, count: int) -> tuple[str, ...]:
+    """The sidecar's list ``key`` of MJCF element names of ``kind``, each checked to exist (NotFoundError)."""
+    names = tuple(str(n) for n in meta.get(key, ()))
+    for n in names:
+        if mujoco.mj_name2id(m, kind, n) < 0:
+            raise NotFoundError(label, n, [_name(m, kind, i) for i in range(count)])
+    return names
 
 
 def _compile_file(path: Path) -> mujoco.MjModel:

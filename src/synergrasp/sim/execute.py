@@ -5,7 +5,7 @@ One execution, from ``mj_resetData``:
 1. **Pre-grasp.** The hand's base is put at the grasp pose ``T_object_root`` backed off by ``retreat`` along the
    approach axis (the palm site's approach axis of the hand's sidecar), with every closing actuator opened by
    ``opening`` from the grasp's value (clipped to its range). Posture actuators (the Barrett spread, the SVH thumb
-   opposition and finger spread: :data:`POSTURE_ACTUATORS`) keep the grasp's value throughout.
+   opposition and finger spread: the sidecar's ``posture_actuators``) keep the grasp's value throughout.
 2. **Approach.** The mocap target moves in a straight line to the grasp pose in ``approach_time``; the weld drags
    the base along. With ``hold_object`` (default) the object is held at its start pose, as by the support a real
    object rests on, until the settle; without, it is free and the first link to touch it pushes it away.
@@ -39,15 +39,7 @@ import numpy as np
 
 from synergrasp._validation import check_int, check_positive
 from synergrasp.robots.kinematics import site_poses
-from synergrasp.sim.scene import NON_BACKDRIVABLE, PhysicsScene
-
-POSTURE_ACTUATORS: dict[str, tuple[str, ...]] = {
-    "barrett": ("spread",),
-    "schunk_svh": ("thumb_opposition", "finger_spread"),
-}
-"""Actuators that set the hand's posture rather than close it, by hand name: they hold the grasp's value while the
-others open and close. A hand not listed closes every actuator (toward the upper end of its range)."""
-
+from synergrasp.sim.scene import PhysicsScene
 
 @dataclass(frozen=True)
 class ExecutionOptions:
@@ -70,7 +62,7 @@ class ExecutionOptions:
             weld, a support like the table under a real object) during the approach and the closing, and released
             for the settle; False leaves it free throughout (the first fingers to touch it push it away).
         lock: after the settle, hold every hand joint where it is (a non-backdrivable drive; the contacts keep
-            their preload under load); None: for the hands of :data:`~synergrasp.sim.scene.NON_BACKDRIVABLE`.
+            their preload under load); None: for a hand whose sidecar says ``backdrivable = false``.
     """
 
     retreat: float = 0.02
@@ -115,7 +107,7 @@ class Execution:
 
 def closing_mask(scene: PhysicsScene) -> np.ndarray:
     """(na,) bool per actuated coordinate: driven by an actuator that opens and closes (not a posture one)."""
-    posture = POSTURE_ACTUATORS.get(scene.hand.name, ())
+    posture = scene.hand.posture_actuators
     return np.array([mujoco.mj_id2name(scene.model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) not in posture
                      for a in scene.actuators])
 
@@ -215,7 +207,7 @@ def execute_grasp(
     if held:
         data.eq_active[scene.hold] = 0
     _run(scene, data, options.settle_time, options.check_interval)
-    if options.lock if options.lock is not None else hand.name in NON_BACKDRIVABLE:
+    if options.lock if options.lock is not None else not hand.backdrivable:
         scene.lock_joints(data)
     object_position, object_rotation = scene.object_pose(data)
     return Execution(

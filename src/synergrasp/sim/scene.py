@@ -214,18 +214,9 @@ DEFAULT_NOSLIP_ITERATIONS = 10
 """Iterations of MuJoCo's no-slip solver in physics scenes: without it, soft contacts creep tangentially under a
 steady load even inside the friction cone (a held object slides slowly out of the hand)."""
 
-NON_BACKDRIVABLE = frozenset({"barrett"})
-"""Built-in hands whose joints cannot be back-driven (the BH8's worm-gear drives): once closed, every joint holds
-its position whatever the load (:data:`JOINT_LOCK_PREFIX` equalities), the contacts keep their preload."""
-
 JOINT_LOCK_PREFIX = "lock_"
 """Prefix of the inactive joint equalities (joint = constant) that lock each hand joint in a physics scene."""
 
-TORQUE_SWITCH_COUPLINGS: dict[str, tuple[str, ...]] = {
-    "barrett": ("f1_coupling", "f2_coupling", "f3_coupling"),
-}
-"""Built-in hands with a clutch (the Barrett TorqueSwitch): the joint equalities (distal follows proximal) that the
-clutch releases when the proximal link is blocked, by hand name."""
 
 
 @dataclass(frozen=True)
@@ -390,7 +381,7 @@ def physics_scene(
       object's ``friction`` and ``condim``.
     * Gravity is zero; a test sets ``model.opt.gravity``. Elliptic friction cones, ``impratio`` 10 and the
       implicit-fast integrator (stable, little slip for grasps).
-    * For each coupling named in ``torque_switch`` (default: :data:`TORQUE_SWITCH_COUPLINGS` of the hand's name) a
+    * For each coupling named in ``torque_switch`` (default: the hand's sidecar ``clutch_couplings``) a
       motor actuator is added on the coupling's distal joint, limited to the proximal actuator's torque limit; it
       stays idle (ctrl 0) until the clutch releases (see :mod:`synergrasp.sim.execute`).
 
@@ -417,7 +408,7 @@ def physics_scene(
         check_positive("mass", mass)
     check_choice("condim", condim, (1, 3, 4, 6))
     if torque_switch is None:
-        torque_switch = TORQUE_SWITCH_COUPLINGS.get(hand.name, ())
+        torque_switch = hand.clutch_couplings
     switch_sources = _torque_switch_sources(hand, tuple(torque_switch))
 
     def compile_with(object_density: float) -> mujoco.MjModel:

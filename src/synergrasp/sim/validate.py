@@ -38,8 +38,6 @@ from synergrasp.sim.scene import (
     DEFAULT_DENSITY,
     DEFAULT_FRICTION,
     DEFAULT_NOSLIP_ITERATIONS,
-    NON_BACKDRIVABLE,
-    TORQUE_SWITCH_COUPLINGS,
     PhysicsScene,
     contacts_between,
     physics_scene,
@@ -341,7 +339,7 @@ def validate_grasps(
                 parts.append(future.result())
                 if progress is not None:
                     progress(high, total)
-    nswitch = len(TORQUE_SWITCH_COUPLINGS.get(hand.name, ()))
+    nswitch = len(hand.clutch_couplings)
     merged = {
         name: np.concatenate([part[name] for part in parts]) if parts else np.zeros((0, *shape), dtype=dtype)
         for name, shape, dtype in (
@@ -386,7 +384,7 @@ def validate_grasp_set(grasps: GraspSet, hand: RobotModel, obj: GraspObject, *,
         "sim_max_start_penetration": options.max_start_penetration,
         "sim_noslip_iterations": options.noslip_iterations,
         "sim_hold_object": options.execution.hold_object,
-        "sim_lock": options.execution.lock if options.execution.lock is not None else hand.name in NON_BACKDRIVABLE,
+        "sim_lock": options.execution.lock if options.execution.lock is not None else not hand.backdrivable,
     }
     attrs["sim_mass" if options.mass is not None else "sim_density"] = (
         options.mass if options.mass is not None else options.density)
