@@ -50,8 +50,8 @@ class Console:
         self._write = write
         self.quiet = quiet
         if terminal is None:
-            terminal = write is None and bool(getattr(self.stream, "isatty", lambda: False)())
-        self.terminal = terminal and write is None
+            terminal = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.terminal = terminal and write is None  # a line writer has no place to redraw
         self.steps: list[tuple[str, float]] = []
 
     @property

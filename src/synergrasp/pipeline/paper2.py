@@ -216,10 +216,10 @@ def _figures(figures: Path, hand, obj, grasps: GraspSet, model, synth: GraspSet,
     return made
 
 
-def _comparison(gen: dict, summary, synth: dict, gmr: dict, generate_time: float | None) -> list[list[object]]:
-    """Rows of (quantity, paper, ours, note)."""
+def _comparison(gen: dict, summary, synth: dict, gmr: dict, generate_time: float | None,
+                t: Tolerances) -> list[list[object]]:
+    """Rows of (quantity, paper, ours, note); ``t``: the exact checks' tolerances."""
     feasible, trials = PAPER["feasible"]
-    t = Tolerances()
     variance = float(sum(summary.explained_variance_ratio))
 
     def pm(value: dict) -> str:
@@ -323,7 +323,8 @@ def run_paper2(out: Path, figures: Path, settings: Paper2Settings, log: Log) -> 
         "generate_wall_time_s": generate_time,
         "paper": PAPER,
     }
-    comparison = _comparison(gen_table, summary, synth_table, gmr_table, generate_time)
+    o, t = ValidationOptions(), Tolerances()
+    comparison = _comparison(gen_table, summary, synth_table, gmr_table, generate_time, t)
     physics_rows = [
         ["generated (feasible, random subset)", len(physics), f"{physics_rates['generated_feasible']:.1%}"],
         ["synthesized preshapes (synergy GMM), as synthesized", len(synth),
@@ -337,7 +338,6 @@ def run_paper2(out: Path, figures: Path, settings: Paper2Settings, log: Log) -> 
          f"{table['contacts_ok_fraction']:.0%}", f"{table['epsilon_positive_fraction']:.0%}"]
         for name, table in (("generated", gen_table), ("synthesized", synth_table), ("GMR baseline", gmr_table))
     ]
-    o, t = ValidationOptions(), Tolerances()
     sections = [
         Section(
             "Paper 2: Synergy-level Grasp Synthesis Learning (Barrett hand, spray flask)",

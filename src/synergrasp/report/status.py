@@ -34,10 +34,6 @@ def _percent(value: float | None, digits: int = 0) -> str:
     return "n/a" if value is None else f"{100 * value:.{digits}f} %"
 
 
-def _count(rate: float, total: int) -> str:
-    return f"{round(rate * total)}/{total}"
-
-
 def _step_minutes(metrics: Mapping[str, Any]) -> float:
     return sum(metrics.get("step_seconds", {}).values()) / 60
 
