@@ -55,27 +55,22 @@ def test_user_hand_without_sidecar_gets_defaults(tmp_path):
     assert set(hand.contact_sites) == {"palm_centre", "left_tip", "right_tip"}
 
 
-def test_sidecar_errors_name_what_is_wrong(tmp_path):
+SIDECAR_ERRORS = [
+    ('palm_sight = "palm_centre"\n', ModelError, "unknown keys \\['palm_sight'\\]"),
+    ('palm_site = "nowhere"\n', NotFoundError, "unknown site 'nowhere'; available: left_tip, palm_centre, right_tip"),
+    ("palm_site = [unclosed\n", ModelError, "not valid TOML"),
+    ('posture_actuators = ["spreed"]\n', NotFoundError, "unknown actuator 'spreed'"),
+    ('clutch_couplings = ["nothing"]\n', NotFoundError, "unknown equality 'nothing'"),
+    ('backdrivable = "no"\n', ModelError, "backdrivable must be true or false"),
+]
+
+
+@pytest.mark.parametrize(("text", "error", "message"), SIDECAR_ERRORS)
+def test_sidecar_errors_name_what_is_wrong(tmp_path, text, error, message):
     path = tmp_path / "gripper.xml"
     path.write_text(USER_HAND)
-    sidecar = tmp_path / "gripper.toml"
-    sidecar.write_text('palm_sight = "palm_centre"\n')
-    with pytest.raises(ModelError, match="unknown keys \\['palm_sight'\\]"):
-        load_robot(path)
-    sidecar.write_text('palm_site = "nowhere"\n')
-    with pytest.raises(NotFoundError, match="unknown site 'nowhere'; available: left_tip, palm_centre, right_tip"):
-        load_robot(path)
-    sidecar.write_text("palm_site = [unclosed\n")
-    with pytest.raises(ModelError, match="not valid TOML"):
-        load_robot(path)
-    sidecar.write_text('posture_actuators = ["spreed"]\n')
-    with pytest.raises(NotFoundError, match="unknown actuator 'spreed'"):
-        load_robot(path)
-    sidecar.write_text('clutch_couplings = ["nothing"]\n')
-    with pytest.raises(NotFoundError, match="unknown equality 'nothing'"):
-        load_robot(path)
-    sidecar.write_text('backdrivable = "no"\n')
-    with pytest.raises(ModelError, match="backdrivable must be true or false"):
+    (tmp_path / "gripper.toml").write_text(text)
+    with pytest.raises(error, match=message):
         load_robot(path)
 
 
