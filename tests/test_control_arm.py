@@ -7,7 +7,14 @@ import pytest
 from synergrasp.control import ArmControlSettings, ArmController, JointLimits, PoseTrajectory, SiteKinematics
 from synergrasp.errors import InvalidParameterError, NotFoundError
 from synergrasp.experiment import ARM_JOINTS, HOME, ReachOptions, ReachSimulation, table_scene
-from synergrasp.mapping.rotations import axis_angle_matrix
+from synergrasp.control.arm import _quaternion_error
+from synergrasp.mapping.rotations import (
+    axis_angle_matrix,
+    matrix_to_quat,
+    quat_normalize,
+    quat_to_matrix,
+    quaternion_error,
+)
 from synergrasp.objects import parse_spec
 from synergrasp.robots import load_robot, site_jacobians, site_poses
 
@@ -48,6 +55,16 @@ def test_site_kinematics_rejects_unknown_names_and_shapes(robot):
         SiteKinematics(robot, robot.palm_site, ("a1", "elbow"))
     with pytest.raises(InvalidParameterError, match="'q'"):
         SiteKinematics(robot, robot.palm_site, ARM_JOINTS).pose(np.zeros(6))
+
+
+def test_one_configuration_orientation_error_is_the_batched_one():
+    rng = np.random.default_rng(5)
+    desired = quat_normalize(rng.normal(size=(40, 4)))
+    desired[::2] *= -1  # both signs of Q_d, so both branches of the shorter-way flip run
+    R = quat_to_matrix(rng.normal(size=(40, 4)))
+    expected = quaternion_error(desired, matrix_to_quat(R))
+    got = np.array([_quaternion_error(qd, Rk) for qd, Rk in zip(desired, R)])
+    np.testing.assert_allclose(got, expected, atol=1e-14)
 
 
 def test_step_at_the_reference_pose_stays_put(controller):

@@ -1,4 +1,5 @@
-"""Batched kinematics against MuJoCo's own mj_kinematics and mj_jacSite, on inline models and every built-in robot."""
+"""Batched kinematics, both engines (MuJoCo row by row and the folded NumPy pass), against MuJoCo's own mj_kinematics
+and mj_jacSite, on inline models and every built-in robot."""
 
 from __future__ import annotations
 
@@ -7,11 +8,13 @@ import numpy as np
 import pytest
 
 from synergrasp.robots import builtin_robot_names, load_robot
+from synergrasp.robots import kinematics
 from synergrasp.robots.kinematics import body_poses, site_jacobians, site_poses, site_poses_and_jacobians
 from synergrasp.robots.model import compile_model
 
 # Small models that exercise what the kinematics must get right: body offsets with rotations, two joints in one body,
-# a joint anchor away from the body origin, a nonzero joint ref, a slide joint, rotated sites, branching.
+# a joint anchor away from the body origin, a nonzero joint ref, a slide joint, rotated sites, branching, a root body
+# away from the world origin.
 INLINE_MODELS = {
     "chain": """
 <mujoco><compiler angle="radian"/><worldbody>
@@ -32,6 +35,14 @@ INLINE_MODELS = {
       <geom type="sphere" size=".01"/>
       <site name="other" pos="0 0 0.04"/>
     </body>
+  </body>
+</worldbody></mujoco>""",
+    "mounted": """
+<mujoco><compiler angle="radian"/><worldbody>
+  <body name="base" pos="0.3 -0.2 0.5" euler="0.4 -0.7 1.1">
+    <geom type="box" size=".02 .02 .02"/>
+    <body name="l1" pos="0 0 .1"><joint name="j1" axis="0 1 0" range="-2 2"/><geom size=".01"/>
+      <site name="tip" pos="0.02 0 0.05" euler="0.2 0 0.1"/></body>
   </body>
 </worldbody></mujoco>""",
     "coupled": """
@@ -55,6 +66,13 @@ def _inline(name: str):
 MODELS = [pytest.param(lambda n=n: _inline(n), id=f"inline-{n}") for n in INLINE_MODELS] + [
     pytest.param(lambda n=n: load_robot(n), id=n) for n in builtin_robot_names()
 ]
+
+
+@pytest.fixture(params=["mujoco", "folded"])
+def engine(request, monkeypatch):
+    """Run a test through either engine of the kinematics (MuJoCo row by row, or the folded NumPy pass)."""
+    monkeypatch.setattr(kinematics, "MUJOCO_BATCH", 10**9 if request.param == "mujoco" else 0)
+    return request.param
 
 
 def _random_q(model, rng, batch):
@@ -95,7 +113,7 @@ def _mujoco_reference(model, q):
 
 
 @pytest.mark.parametrize("make", MODELS)
-def test_batched_kinematics_matches_mujoco(make):
+def test_batched_kinematics_matches_mujoco(make, engine):
     model = make()
     rng = np.random.default_rng(7)
     q = _random_q(model, rng, 12)
@@ -110,7 +128,7 @@ def test_batched_kinematics_matches_mujoco(make):
 
 
 @pytest.mark.parametrize("make", MODELS)
-def test_single_configuration_equals_batch_of_one_and_subset_equals_all(make):
+def test_single_configuration_equals_batch_of_one_and_subset_equals_all(make, engine):
     model = make()
     q = _random_q(model, np.random.default_rng(1), 3)
     every = site_poses(model, q)
@@ -122,7 +140,7 @@ def test_single_configuration_equals_batch_of_one_and_subset_equals_all(make):
 
 
 @pytest.mark.parametrize("make", MODELS)
-def test_poses_and_jacobians_in_one_pass_are_those_of_two(make):
+def test_poses_and_jacobians_in_one_pass_are_those_of_two(make, engine):
     model = make()
     q = _random_q(model, np.random.default_rng(5), 4)
     names = model.tree.site_names[::2]
@@ -137,7 +155,7 @@ def test_poses_and_jacobians_in_one_pass_are_those_of_two(make):
 
 
 @pytest.mark.parametrize("make", MODELS)
-def test_jacobian_matches_finite_differences_of_site_positions(make):
+def test_jacobian_matches_finite_differences_of_site_positions(make, engine):
     model = make()
     q = _random_q(model, np.random.default_rng(3), 1)[0]
     J = site_jacobians(model, q)
@@ -149,7 +167,7 @@ def test_jacobian_matches_finite_differences_of_site_positions(make):
         np.testing.assert_allclose(J[:, :3, j], fd, atol=1e-6)
 
 
-def test_base_pose_moves_every_site_rigidly():
+def test_base_pose_moves_every_site_rigidly(engine):
     model = _inline("chain")
     rng = np.random.default_rng(5)
     q = _random_q(model, rng, 4)
@@ -189,7 +207,7 @@ def test_coupling_follows_mujoco_physics():
 
 
 @pytest.mark.parametrize("make", MODELS)
-def test_point_jacobians_match_site_jacobians_at_site_positions(make):
+def test_point_jacobians_match_site_jacobians_at_site_positions(make, engine):
     """A point placed where a site is has the site's position and translational Jacobian."""
     from synergrasp.robots.kinematics import point_jacobians
 

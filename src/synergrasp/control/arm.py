@@ -29,7 +29,6 @@ from synergrasp._validation import as_batch, check_positive
 from synergrasp.control.trajectory import PoseReference, PoseTrajectory
 from synergrasp.errors import InvalidParameterError, ModelError, NotFoundError
 from synergrasp.mapping.clik import damped_pseudo_inverse
-from synergrasp.mapping.rotations import matrix_to_quat, quaternion_error
 from synergrasp.robots.model import RobotModel
 
 
@@ -167,6 +166,17 @@ class ArmTracking:
         return np.linalg.norm(self.error[:, 3:], axis=1)
 
 
+def _quaternion_error(q_desired: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """:func:`synergrasp.mapping.rotations.quaternion_error` of one desired unit quaternion (4,) and the current
+    orientation R (3, 3), by MuJoCo's quaternion routines (the one-configuration path of a control loop):
+    the vector part (3,) of +-Q_d * Q(R)^-1, the sign taking the shorter way round."""
+    current, inverse, product = np.empty(4), np.empty(4), np.empty(4)
+    mujoco.mju_mat2Quat(current, R.ravel())
+    mujoco.mju_negQuat(inverse, current)
+    mujoco.mju_mulQuat(product, q_desired, inverse)
+    return product[1:] if np.dot(q_desired, current) >= 0 else -product[1:]
+
+
 class ArmController:
     """The CLIK arm controller (module docstring) for one site of a robot and a set of its joints.
 
@@ -192,11 +202,13 @@ class ArmController:
         s = self.settings
         q = np.asarray(q, dtype=np.float64)
         p, R, J = self.kinematics.pose_and_jacobian(q)
-        error = np.concatenate([reference.position[index] - p,
-                                quaternion_error(reference.quaternion[index], matrix_to_quat(R))])
-        feedforward = np.concatenate([reference.velocity[index], reference.angular_velocity[index]])
+        error = np.empty(6)
+        error[:3] = reference.position[index] - p
+        error[3:] = _quaternion_error(reference.quaternion[index], R)
+        twist = np.empty(6)
+        twist[:3], twist[3:] = reference.velocity[index], reference.angular_velocity[index]
         J_pinv, projector = damped_pseudo_inverse(J[None], s.damping, s.singular_threshold)
-        qdot = J_pinv[0] @ (feedforward + self._gain * error) + projector[0] @ (s.posture_gain * (self.rest - q))
+        qdot = J_pinv[0] @ (twist + self._gain * error) + projector[0] @ (s.posture_gain * (self.rest - q))
         ratio = np.max(np.abs(qdot) / self.limits.max_velocity)
         if ratio > 1:
             qdot = qdot / ratio

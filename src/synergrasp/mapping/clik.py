@@ -103,10 +103,11 @@ def damped_pseudo_inverse(
     denominator = s**2 + lam2
     inverse = np.where(denominator > 0, s / np.where(denominator > 0, denominator, 1.0), 0.0)
     k = s.shape[-1]
-    J_pinv = np.einsum("...ji,...j,...kj->...ik", Vt[..., :k, :], inverse, U[..., :, :k])
+    V = np.swapaxes(Vt[..., :k, :], -1, -2)  # (batch, n, k)
+    J_pinv = (V * inverse[..., None, :]) @ np.swapaxes(U[..., :, :k], -1, -2)
     in_range = s > rank_tolerance * np.maximum(s[..., :1], 1e-300)
-    Vr = Vt[..., :k, :] * in_range[..., None]
-    projector = np.eye(n) - np.einsum("...ji,...jk->...ik", Vr, Vr)
+    Vr = V * in_range[..., None, :]
+    projector = np.eye(n) - Vr @ np.swapaxes(Vr, -1, -2)
     return J_pinv, projector
 
 

@@ -6,15 +6,21 @@ Python loop is over the bodies of the kinematic tree. Poses are in the robot's r
 ``T_ref_root`` (``base_position`` (batch, 3) [m], ``base_rotation`` (batch, 3, 3)) is given, in which case they are
 in that reference frame (for a hand, usually the object frame).
 
-The computation follows MuJoCo's ``mj_kinematics`` (body offset, then each joint rotating about its anchor, with
-joint positions measured from the joint's ``ref``), and is tested against it and against ``mj_jacSite``.
+Two engines give the same numbers. Batches of up to :data:`MUJOCO_BATCH` configurations go through MuJoCo's own
+``mj_kinematics`` and ``mj_jacSite``, one configuration at a time (a few microseconds each in C: the CLIK solvers'
+batches of tens). Larger batches go through a folded NumPy pass that follows ``mj_kinematics`` (body offset, then
+each joint rotating about its anchor, with joint positions measured from the joint's ``ref``); its cost barely grows
+with the batch. Both are tested against each other and against MuJoCo.
 """
 
 from __future__ import annotations
 
+import threading
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
 from synergrasp._validation import as_batch
@@ -34,6 +40,82 @@ class SitePoses:
 
     position: np.ndarray
     rotation: np.ndarray
+
+
+MUJOCO_BATCH = 64
+"""Batches of at most this many configurations take MuJoCo's kinematics (row by row); larger ones the folded pass.
+Measured on the LWR 4+ and the SVH (``benchmarks/bench_kinematics.py``): poses and Jacobians of the fingertips cost
+MuJoCo about 30-150 us per configuration and the folded pass 3-15 ms per call whatever the batch; they break even
+near 64-128 configurations."""
+
+
+class _MujocoWorkspace:
+    """One ``MjData`` of a robot for :func:`_mujoco_rows`, with the root frame's pose in MuJoCo's world frame.
+
+    The root frame is the root body's frame with its own joints at their ``ref``: it does not move with the robot's
+    joints (the joints above the root body stay at ``qpos0``), so it is measured once.
+    """
+
+    def __init__(self, model: RobotModel):
+        m, tree = model.mj_model, model.tree
+        self.data = mujoco.MjData(m)
+        mujoco.mj_kinematics(m, self.data)
+        root = int(tree.mj_body[0])
+        self.root_rotation = self.data.xmat[root].reshape(3, 3).copy()
+        self.root_position = self.data.xpos[root].copy()
+        self.at_world = bool(np.all(self.root_rotation == np.eye(3)) and np.all(self.root_position == 0.0))
+        self.qpos = m.jnt_qposadr[tree.mj_joint]
+        self.dof = m.jnt_dofadr[tree.mj_joint]
+        self.jacp = np.zeros((3, m.nv))
+        self.jacr = np.zeros((3, m.nv))
+
+
+_WORKSPACES = threading.local()
+
+
+def _workspace(model: RobotModel) -> _MujocoWorkspace:
+    """This thread's workspace of ``model`` (MjData is not shared between threads)."""
+    cache = getattr(_WORKSPACES, "by_model", None)
+    if cache is None:
+        cache = _WORKSPACES.by_model = weakref.WeakKeyDictionary()
+    workspace = cache.get(model)
+    if workspace is None:
+        workspace = cache[model] = _MujocoWorkspace(model)
+    return workspace
+
+
+def _mujoco_rows(model: RobotModel, q: np.ndarray, mj_ids: np.ndarray, *, bodies: bool = False,
+                 jacobians: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Root-frame poses of sites (or ``bodies``) ``mj_ids`` (MuJoCo ids) for configurations ``q`` (batch, nj) by
+    MuJoCo, one configuration at a time: positions (batch, n, 3) [m], rotations (batch, n, 3, 3) and, with
+    ``jacobians`` (sites only), geometric Jacobians (batch, n, 6, nj)."""
+    m, w = model.mj_model, _workspace(model)
+    d = w.data
+    batch, n = q.shape[0], len(mj_ids)
+    position = np.empty((batch, n, 3))
+    rotation = np.empty((batch, n, 9))
+    J = np.empty((batch, n, 6, model.nj)) if jacobians else None
+    xpos, xmat = (d.xpos, d.xmat) if bodies else (d.site_xpos, d.site_xmat)
+    for i in range(batch):
+        d.qpos[w.qpos] = q[i]
+        mujoco.mj_kinematics(m, d)
+        position[i] = xpos[mj_ids]
+        rotation[i] = xmat[mj_ids]
+        if J is not None:
+            mujoco.mj_comPos(m, d)
+            for k, site in enumerate(mj_ids):
+                mujoco.mj_jacSite(m, d, w.jacp, w.jacr, int(site))
+                J[i, k, :3] = w.jacp[:, w.dof]
+                J[i, k, 3:] = w.jacr[:, w.dof]
+    rotation = rotation.reshape(batch, n, 3, 3)
+    if not w.at_world:
+        R_t = w.root_rotation.T
+        position = (position - w.root_position) @ w.root_rotation
+        rotation = R_t @ rotation
+        if J is not None:
+            J = J.reshape(batch, n, 2, 3, model.nj)
+            J = (R_t @ J).reshape(batch, n, 6, model.nj)
+    return position, rotation, J
 
 
 @dataclass(frozen=True)
@@ -166,8 +248,11 @@ def site_poses(
     """
     q, single = as_batch("q", q, (model.nj,))
     index = _site_indices(model, sites)
-    state = _forward(model, q, _needed_bodies(model, model.tree.site_body[index]), track_joints=False)
-    position, rotation = _site_poses_of(model, state, index, q.shape[0])
+    if q.shape[0] <= MUJOCO_BATCH:
+        position, rotation, _ = _mujoco_rows(model, q, model.tree.mj_site[index])
+    else:
+        state = _forward(model, q, _needed_bodies(model, model.tree.site_body[index]), track_joints=False)
+        position, rotation = _site_poses_of(model, state, index, q.shape[0])
     position, rotation = _apply_base(position, rotation, base_position, base_rotation, q.shape[0])
     if single:
         return SitePoses(position[0], rotation[0])
@@ -211,10 +296,13 @@ def body_poses(model: RobotModel, q: object, bodies: Sequence[str] | None = None
         if missing:
             raise NotFoundError("body", missing[0], names)
         index = np.array([names.index(b) for b in bodies], dtype=np.int64)
-    state = _forward(model, q, _needed_bodies(model, index), track_joints=False)
     batch = q.shape[0]
-    position = np.stack([_vector(state.body_position[int(b)], batch) for b in index], axis=1)
-    rotation = np.stack([_matrix(state.body_rotation[int(b)], batch) for b in index], axis=1)
+    if batch <= MUJOCO_BATCH:
+        position, rotation, _ = _mujoco_rows(model, q, model.tree.mj_body[index], bodies=True)
+    else:
+        state = _forward(model, q, _needed_bodies(model, index), track_joints=False)
+        position = np.stack([_vector(state.body_position[int(b)], batch) for b in index], axis=1)
+        rotation = np.stack([_matrix(state.body_rotation[int(b)], batch) for b in index], axis=1)
     if single:
         return SitePoses(position[0], rotation[0])
     return SitePoses(position, rotation)
@@ -227,11 +315,7 @@ def site_jacobians(model: RobotModel, q: object, sites: Sequence[str] | None = N
     With ``actuated=True`` the Jacobian is taken with respect to the actuated coordinates through the coupling,
     (batch, nsite, 6, na).
     """
-    q, single = as_batch("q", q, (model.nj,))
-    index = _site_indices(model, sites)
-    state = _forward(model, q, _needed_bodies(model, model.tree.site_body[index]), track_joints=True)
-    J = _site_jacobians_of(model, state, index, q.shape[0], actuated)
-    return J[0] if single else J
+    return site_poses_and_jacobians(model, q, sites, actuated=actuated)[1]
 
 
 def site_poses_and_jacobians(model: RobotModel, q: object, sites: Sequence[str] | None = None, *,
@@ -239,9 +323,14 @@ def site_poses_and_jacobians(model: RobotModel, q: object, sites: Sequence[str] 
     """:func:`site_poses` and :func:`site_jacobians` of the same sites from one forward pass (the same values)."""
     q, single = as_batch("q", q, (model.nj,))
     index = _site_indices(model, sites)
-    state = _forward(model, q, _needed_bodies(model, model.tree.site_body[index]), track_joints=True)
-    position, rotation = _site_poses_of(model, state, index, q.shape[0])
-    J = _site_jacobians_of(model, state, index, q.shape[0], actuated)
+    if q.shape[0] <= MUJOCO_BATCH:
+        position, rotation, J = _mujoco_rows(model, q, model.tree.mj_site[index], jacobians=True)
+        if actuated:
+            J = J @ model.coupling
+    else:
+        state = _forward(model, q, _needed_bodies(model, model.tree.site_body[index]), track_joints=True)
+        position, rotation = _site_poses_of(model, state, index, q.shape[0])
+        J = _site_jacobians_of(model, state, index, q.shape[0], actuated)
     if single:
         return SitePoses(position[0], rotation[0]), J[0]
     return SitePoses(position, rotation), J

@@ -81,6 +81,9 @@ class KinematicTree:
     site_pos: np.ndarray  # (nsite, 3) [m] in the body frame
     site_rot: np.ndarray  # (nsite, 3, 3) in the body frame
     body_ancestors: tuple[frozenset[int], ...] = field(repr=False)  # per body, itself and all its ancestors
+    mj_body: np.ndarray = field(repr=False)  # (nbody,) int, each body's id in the compiled MuJoCo model
+    mj_joint: np.ndarray = field(repr=False)  # (nj,) int, each joint's MuJoCo id
+    mj_site: np.ndarray = field(repr=False)  # (nsite,) int, each site's MuJoCo id
 
 
 @dataclass(frozen=True, eq=False)
@@ -254,6 +257,9 @@ def _flatten_tree(m: mujoco.MjModel, root: int, joint_ids: list[int]) -> Kinemat
         site_pos=_readonly(np.array([m.site_pos[s] for s in sites]).reshape(-1, 3)),
         site_rot=_readonly(np.array([_quat_to_mat(m.site_quat[s]) for s in sites]).reshape(-1, 3, 3)),
         body_ancestors=tuple(ancestors),
+        mj_body=np.array(bodies, dtype=np.int64),
+        mj_joint=np.array(joint_ids, dtype=np.int64),
+        mj_site=np.array(sites, dtype=np.int64),
     )
 
 
