@@ -185,6 +185,16 @@ def test_bic_sweep_curves_and_selection(criterion):
     assert space.n_components_by_criterion_["standard"] == 3  # three well-separated blobs
 
 
+def test_bic_sweep_over_processes_equals_serial():
+    rng = np.random.default_rng(8)
+    x = rng.normal(size=(300, 3)) + np.where(rng.random(300) < 0.5, 4.0, 0.0)[:, None]
+    serial = GraspableSpace(component_range=(1, 4), workers=1).fit(x)
+    parallel = GraspableSpace(component_range=(1, 4), workers=2).fit(x)
+    np.testing.assert_array_equal(parallel.bic_standard_, serial.bic_standard_)
+    np.testing.assert_array_equal(parallel.bic_paper_, serial.bic_paper_)
+    np.testing.assert_array_equal(parallel.density_.means, serial.density_.means)
+
+
 def test_coarse_to_fine_search_fits_coarse_points_and_the_neighbourhood():
     rng = np.random.default_rng(9)
     centres = np.array([[0.0, 0.0], [6.0, 0.0], [0.0, 6.0], [6.0, 6.0], [3.0, 10.0]])

@@ -52,7 +52,7 @@ def test_the_run_reports_progress_and_each_steps_time(run):
     trials = [int(line.split()[1]) for line in lines if line.startswith("  trials: ")]
     assert trials == sorted(set(trials)) and trials[-1] == 100
     assert any(line.startswith("  trials: 100 % (40/40, ") for line in lines)
-    assert any(line.startswith("  refinement attempts: 100 %") for line in lines)
+    assert any(line.startswith("  preshapes refined: 100 %") for line in lines)
     table = lines[lines.index("step times:") + 1:-1]
     assert [line.split("  ")[1].strip() for line in table] == [*metrics["step_seconds"], "total"]
 

@@ -103,6 +103,20 @@ def test_batched_refinement_equals_one_by_one(barrett, sphere, cached, preshape,
     assert single.back_off[0] == 0.0 and single.translation[0] == pytest.approx(0.03 - CONTACT_GAP, abs=5e-4)
 
 
+def test_refinement_over_processes_equals_serial(barrett, sphere, cached, preshape, monkeypatch):
+    import synergrasp.generate.refine as refine_module
+
+    monkeypatch.setattr(refine_module, "REFINE_CHUNK", 1)  # 2 preshapes: 2 tasks
+    position, rotation, joints = preshape
+    batch = (np.stack([position, position + 0.004]), np.stack([rotation, rotation]), np.stack([joints, joints]))
+    done = []
+    serial = refine_grasps(barrett, sphere, *batch, cached=cached, workers=1, progress=lambda *a: done.append(a))
+    parallel = refine_grasps(barrett, sphere, *batch, cached=cached, workers=2)
+    for name in ("position", "rotation", "joints", "epsilon", "feasible", "back_off"):
+        np.testing.assert_array_equal(getattr(parallel, name), getattr(serial, name))
+    assert done == [(1, 2), (2, 2)]
+
+
 def _side_preshape(barrett, roll):
     """Palm 3 cm from the axis of a vertical cylinder, approaching along -y, root x at ``roll`` from the axis' normal
     (x) towards its axis (z), the fingers spread apart (spread pi / 2) and half closed."""

@@ -38,6 +38,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--search", choices=("grid", "coarse-to-fine"), default="grid",
                         help="grid fits every K (the whole BIC curve); coarse-to-fine about half of them")
     parser.add_argument("--seed", type=int, default=0, help="seed of the k-means initialization (default 0)")
+    parser.add_argument("--workers", type=int, default=None, help="processes of the BIC sweep (default: all cores)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
     parser.add_argument("--out", required=True, metavar="MODEL.h5", help="model file to write")
@@ -70,6 +71,7 @@ def run_learn(args: argparse.Namespace) -> int:
             component_range=tuple(args.component_range or DEFAULT_COMPONENT_RANGE),
             search=args.search,
             random_state=args.seed,
+            workers=args.workers,
             progress=bar,
         )
     summary = learn_summary(model)

@@ -16,17 +16,16 @@ threads, differ, and contact dynamics carry that on).
 
 from __future__ import annotations
 
-import multiprocessing
 from collections.abc import Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from synergrasp._validation import check_int, check_workers
+from synergrasp._validation import check_int
 from synergrasp.ensemble.grasp_networks import GraspNetworks, spec_features
 from synergrasp.experiment.reach import ReachOptions, ReachResult, reach_scene, run_reach
+from synergrasp.parallel import run_tasks
 from synergrasp.progress import ProgressCallback
 
 PAPER1_GRASPS: tuple[tuple[str, str], ...] = (
@@ -115,19 +114,13 @@ def seen_in_training(spec: str, training: Sequence[str]) -> bool:
                for s in training)
 
 
-_WORKER: dict = {}
-
-
-def _init_worker(networks: GraspNetworks, options: ReachOptions) -> None:
-    """What every run of a worker process shares: the networks and the options."""
-    _WORKER.update(networks=networks, options=options)
-
-
-def _run_one(spec: str, grasp_type: str, correction: bool, render: Path | None) -> ReachResult:
-    """One reach-to-grasp in this process (its scene built here), rendered at the end to ``render`` if given."""
-    options = _WORKER["options"]
-    return run_reach(reach_scene(spec, options), _WORKER["networks"], spec, grasp_type, correction=correction,
-                     options=options, render=render)
+def _run_one(shared: tuple[GraspNetworks, ReachOptions], spec: str, grasp_type: str, correction: bool,
+             render: Path | None) -> ReachResult:
+    """One reach-to-grasp in this process (its scene built here) with the ``shared`` networks and options, rendered
+    at the end to ``render`` if given."""
+    networks, options = shared
+    return run_reach(reach_scene(spec, options), networks, spec, grasp_type, correction=correction, options=options,
+                     render=render)
 
 
 def run_experiment(networks: GraspNetworks, grasps: Sequence[tuple[str, str]] = PAPER1_GRASPS, *,
@@ -145,35 +138,12 @@ def run_experiment(networks: GraspNetworks, grasps: Sequence[tuple[str, str]] = 
             rendered there.
     """
     options = options or ReachOptions()
-    workers = check_workers(workers)
     renders = {check_int("renders", k, minimum=0, maximum=max(len(grasps) - 1, 0)): Path(v)
                for k, v in (renders or {}).items()}
     training = training_objects(networks, database_specs)
     runs = [(spec, grasp_type, correction, renders.get(k) if correction else None)
             for k, (spec, grasp_type) in enumerate(grasps) for correction in (True, False)]
-    results: list[ReachResult | None] = [None] * len(runs)
-    if workers == 1 or len(runs) <= 1:
-        _init_worker(networks, options)
-        try:
-            for i, run in enumerate(runs):
-                results[i] = _run_one(*run)
-                if progress is not None:
-                    progress(i + 1, len(runs))
-        finally:
-            _WORKER.clear()
-    else:
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(workers, len(runs)), mp_context=context,
-                                 initializer=_init_worker, initargs=(networks, options)) as pool:
-            futures = {pool.submit(_run_one, *run): i for i, run in enumerate(runs)}
-            try:
-                for done, future in enumerate(as_completed(futures), start=1):
-                    results[futures[future]] = future.result()
-                    if progress is not None:
-                        progress(done, len(runs))
-            except BaseException:
-                pool.shutdown(wait=False, cancel_futures=True)
-                raise
+    results = run_tasks(_run_one, runs, workers=workers, setup_args=(networks, options), progress=progress)
     records = []
     for k, (spec, grasp_type) in enumerate(grasps):
         with_correction, without = results[2 * k], results[2 * k + 1]

@@ -51,6 +51,7 @@ from synergrasp.grasp.contacts import (
     points_in_object_frame,
 )
 from synergrasp.grasp.record import GraspSet
+from synergrasp.parallel import run_tasks
 from synergrasp.progress import ProgressCallback
 from synergrasp.robots.kinematics import body_poses, site_poses
 from synergrasp.robots.model import RobotModel
@@ -65,6 +66,9 @@ DEFAULT_STANDOFFS = (0.01, 0.02, 0.03)
 """[m] standoffs from the first contact tried, in turn, for grasps still failing the exact checks."""
 DEFAULT_ROLLS = (np.pi / 12, -np.pi / 12, np.pi / 6, -np.pi / 6)
 """[rad] rolls about the approach axis tried, in turn, for grasps still failing or weak after the unrolled attempts."""
+REFINE_CHUNK = 50
+"""Preshapes per task of :func:`refine_grasps`, whatever the worker count (a batch this size vectorizes well; its
+result is the same in any process)."""
 DEFAULT_TARGET_EPSILON = 0.07
 """Epsilon (Ferrari-Canny Q1) up to which the attempts go on: in MuJoCo (:mod:`synergrasp.sim.validate`), feasible
 generated grasps of the spray flask with epsilon >= 0.067 (their top quarter) held in 95 % of the cases, the others
@@ -244,9 +248,11 @@ def refine_grasps(
     iterations: int = DEFAULT_ITERATIONS,
     tolerances: Tolerances | None = None,
     cached: SignedDistanceObject | None = None,
+    workers: int | None = None,
     progress: ProgressCallback | None = None,
 ) -> RefinedGrasps:
-    """Refine preshapes into grasps in contact (see the module docstring), batched over the N preshapes.
+    """Refine preshapes into grasps in contact (see the module docstring), batched over chunks of
+    :data:`REFINE_CHUNK` preshapes spread over ``workers`` processes (:func:`synergrasp.parallel.run_tasks`).
 
     Args:
         hand: the hand.
@@ -268,7 +274,8 @@ def refine_grasps(
         tolerances: the exact checks' thresholds (default :class:`Tolerances`()).
         cached: a cached signed distance of ``obj`` for the back-off, approach and close loops (default: built here,
             :class:`GridSignedDistance`, a few seconds for a composite object).
-        progress: called as ``progress(done, total)`` with the attempts (and the polish) done so far.
+        workers: processes (None: all cores; 1: here); the result does not depend on it.
+        progress: called as ``progress(done, N)`` with the preshapes refined so far (after each chunk).
     """
     position, rotation, joints = as_grasp_batch(position, rotation, joints, hand.nj)
     check_positive("clearance", clearance)
@@ -281,7 +288,39 @@ def refine_grasps(
         if not (np.isfinite(roll) and roll != 0.0):
             raise InvalidParameterError(f"Every one of 'rolls' must be a finite non-zero angle [rad]. Got {roll!r}.")
     iterations = check_int("iterations", iterations, minimum=0)
-    tolerances = tolerances or Tolerances()
+    options = {"clearance": clearance, "lateral_shifts": tuple(lateral_shifts), "standoffs": tuple(standoffs),
+               "target_epsilon": target_epsilon, "rolls": tuple(rolls), "iterations": iterations,
+               "tolerances": tolerances or Tolerances()}
+    cached = cached if cached is not None or len(position) == 0 else GridSignedDistance.build(obj)
+    bounds = [(low, min(low + REFINE_CHUNK, len(position))) for low in range(0, len(position), REFINE_CHUNK)]
+    refined = 0
+
+    def count(index: int, part: RefinedGrasps) -> None:
+        nonlocal refined
+        refined += len(part)
+        if progress is not None:
+            progress(refined, len(position))
+
+    parts = run_tasks(_refine_chunk, [(position[low:high], rotation[low:high], joints[low:high])
+                                      for low, high in bounds],
+                      workers=workers, setup_args=(hand, obj, cached, options), on_result=count)
+    if not parts:
+        return _refine_batch(hand, obj, cached, position, rotation, joints, **options)
+    return RefinedGrasps(**{f.name: np.concatenate([getattr(part, f.name) for part in parts])
+                            for f in dataclasses.fields(RefinedGrasps)})
+
+
+def _refine_chunk(shared: tuple[RobotModel, SignedDistanceObject, SignedDistanceObject | None, dict[str, Any]],
+                  position: np.ndarray, rotation: np.ndarray, joints: np.ndarray) -> RefinedGrasps:
+    hand, obj, cached, options = shared
+    return _refine_batch(hand, obj, cached, position, rotation, joints, **options)
+
+
+def _refine_batch(hand: RobotModel, obj: SignedDistanceObject, cached: SignedDistanceObject | None,
+                  position: np.ndarray, rotation: np.ndarray, joints: np.ndarray, *, clearance: float,
+                  lateral_shifts: tuple[float, ...], standoffs: tuple[float, ...], target_epsilon: float,
+                  rolls: tuple[float, ...], iterations: int, tolerances: Tolerances) -> RefinedGrasps:
+    """:func:`refine_grasps` of one batch, checked arguments, in this process."""
     count = len(position)
     fingers = hand_fingers(hand)
     opened = hand.clip_actuated(hand.actuated_from_joints(joints))
@@ -291,7 +330,6 @@ def refine_grasps(
         return RefinedGrasps(position, rotation, joints, np.zeros(0, bool), empty, empty, empty,
                              np.zeros(0, np.int64), empty, empty, empty, empty, np.zeros(0, bool))
 
-    cached = cached if cached is not None else GridSignedDistance.build(obj)
     problem = GraspProblem(hand, cached, tolerances=tolerances)
     aim = np.broadcast_to(np.asarray(obj.center_of_mass, dtype=np.float64), (count, 3))
     direction = approach_direction(hand, rotation)
@@ -316,14 +354,11 @@ def refine_grasps(
     checks = {"feasible": np.zeros(count, dtype=bool), "epsilon": np.full(count, -np.inf), "volume": np.zeros(count),
               "penetration": np.full(count, np.inf), "contacts": np.zeros(count, dtype=np.int64)}
     attempts = _attempts(tuple(lateral_shifts), tuple(standoffs), tuple(rolls))
-    steps = len(attempts) + 1  # the attempts, then the polish
     # The back-off and the approach of an approach line do not depend on the standoff: each line's are computed
     # once, for the grasps pending when it is first tried (a superset of those pending at its later standoffs).
     lines: dict[tuple[float, float, float], dict[str, np.ndarray]] = {}
-    for done, (roll, shift_u, shift_v, standoff) in enumerate(attempts):
+    for roll, shift_u, shift_v, standoff in attempts:
         rows = np.flatnonzero(~(checks["feasible"] & (checks["epsilon"] >= target_epsilon)))
-        if progress is not None:
-            progress(done, steps)
         if rows.size == 0:
             break
         key = (roll, shift_u, shift_v)
@@ -359,8 +394,6 @@ def refine_grasps(
         final_actuated[target] = solution.actuated[keep]
         polished[target] = True
         _write(checks, target, retry, keep)
-    if progress is not None:
-        progress(steps, steps)
     return RefinedGrasps(
         position=final_position,
         rotation=final_rotation,

@@ -79,6 +79,7 @@ def learn_grasp_model(
     component_range: tuple[int, int] = DEFAULT_COMPONENT_RANGE,
     search: str = "grid",
     random_state: int | None = 0,
+    workers: int | None = None,
     progress: ProgressCallback | None = None,
 ) -> GraspModel:
     """Fit paper 2's model (``method="synergy"``) or the GMM + GMR baseline (``"gmr"``) to the feasible grasps.
@@ -86,7 +87,8 @@ def learn_grasp_model(
     grasps: the grasp set; only rows with ``feasible`` True are used (hand poses in the object frame).
     n_synergies: synergies kept (synergy method only). n_components: ``"auto"`` (BIC over ``component_range``,
     inclusive) or a fixed K. criterion: ``"standard"`` or ``"paper"`` BIC (both curves are computed).
-    progress: ``progress(done, total)`` after each mixture of the BIC sweep.
+    workers: processes of the BIC sweep (None: all cores). progress: ``progress(done, total)`` after each mixture of
+    the BIC sweep.
     Raises :class:`InvalidParameterError` when no row is feasible.
     """
     check_choice("method", method, METHODS)
@@ -98,7 +100,7 @@ def learn_grasp_model(
             f"The grasp set must have feasible rows to learn from. Got 0 of {len(grasps)} rows feasible instead."
         )
     space = GraspableSpace(n_components=n_components, component_range=tuple(component_range), criterion=criterion,
-                           search=search, random_state=random_state)
+                           search=search, random_state=random_state, workers=workers)
     if method == SYNERGY_METHOD:
         synergies = SynergyBasis(n_synergies=check_int("n_synergies", n_synergies, minimum=1))
         return SynergyGraspModel(synergies=synergies, space=space).fit(

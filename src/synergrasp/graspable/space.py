@@ -16,12 +16,25 @@ from sklearn.mixture import GaussianMixture
 from synergrasp._validation import as_batch, check_choice, check_int, check_positive
 from synergrasp.errors import FileFormatError, InvalidParameterError
 from synergrasp.graspable.mixture import GaussianMixtureDensity, paper_bic
+from synergrasp.parallel import run_tasks
 from synergrasp.progress import ProgressCallback
 
 CRITERIA = ("standard", "paper")
 SEARCHES = ("grid", "coarse-to-fine")
 SCALINGS = ("standard", "none")
 GMM_ARRAY_NAMES = ("weights", "means", "covariances")
+
+
+def _fit_mixture(shared: tuple[np.ndarray, dict], count: int) -> tuple[GaussianMixture, float, float]:
+    """A full-covariance mixture of ``count`` Gaussians fitted to ``model_x`` with ``options`` (``shared``), and its
+    standard and paper BIC. One BLAS/OpenMP thread, so that the fit is the same in any process."""
+    from threadpoolctl import threadpool_limits
+
+    model_x, options = shared
+    with threadpool_limits(1):
+        mixture = GaussianMixture(n_components=count, **options).fit(model_x)
+        log_likelihood = float(mixture.score(model_x)) * len(model_x)
+        return mixture, float(mixture.bic(model_x)), paper_bic(log_likelihood, count, len(model_x))
 
 
 class GraspableSpace(BaseEstimator):
@@ -51,6 +64,9 @@ class GraspableSpace(BaseEstimator):
         EM settings passed to :class:`sklearn.mixture.GaussianMixture` (full covariances, k-means init, one init).
     random_state:
         Seed of the k-means initialization.
+    workers:
+        Processes the sweep's mixtures are fitted in (None: all cores; 1: here); each fit runs on one BLAS thread,
+        so the result does not depend on it (:func:`synergrasp.parallel.run_tasks`).
 
     Attributes
     ----------
@@ -77,6 +93,7 @@ class GraspableSpace(BaseEstimator):
         max_iter: int = 200,
         reg_covar: float = 1e-6,
         random_state: int | None = 0,
+        workers: int | None = None,
     ):
         self.n_components = n_components
         self.component_range = component_range
@@ -89,6 +106,7 @@ class GraspableSpace(BaseEstimator):
         self.max_iter = max_iter
         self.reg_covar = reg_covar
         self.random_state = random_state
+        self.workers = workers
 
     # ------------------------------------------------------------------ fitting
     def fit(
@@ -184,25 +202,22 @@ class GraspableSpace(BaseEstimator):
 
     def _fit_counts(self, model_x: np.ndarray, counts: Sequence[int], fits: dict,
                     progress: ProgressCallback | None, total: int) -> None:
-        """Fit a mixture of each K in ``counts`` not in ``fits`` yet; ``progress(len(fits), total)`` after each."""
-        n_samples = len(model_x)
-        for count in counts:
-            if count in fits:
-                continue
-            mixture = GaussianMixture(
-                n_components=count,
-                covariance_type="full",
-                init_params="kmeans",
-                n_init=1,
-                tol=self.tol,
-                max_iter=self.max_iter,
-                reg_covar=self.reg_covar,
-                random_state=self.random_state,
-            ).fit(model_x)
-            log_likelihood = float(mixture.score(model_x)) * n_samples
-            fits[count] = (mixture, float(mixture.bic(model_x)), paper_bic(log_likelihood, count, n_samples))
+        """Fit a mixture of each K in ``counts`` not in ``fits`` yet, over ``workers`` processes (largest K first,
+        the longest fits); ``progress(len(fits), total)`` after each."""
+        todo = sorted((count for count in counts if count not in fits), reverse=True)
+        options = {"covariance_type": "full", "init_params": "kmeans", "n_init": 1, "tol": self.tol,
+                   "max_iter": self.max_iter, "reg_covar": self.reg_covar, "random_state": self.random_state}
+        done = len(fits)
+
+        def count(index: int, fit: tuple) -> None:
+            nonlocal done
+            done += 1
             if progress is not None:
-                progress(len(fits), total)
+                progress(done, total)
+
+        results = run_tasks(_fit_mixture, [(k,) for k in todo], workers=self.workers, setup_args=(model_x, options),
+                            on_result=count)
+        fits.update(zip(todo, results))
 
     @staticmethod
     def _best(fits: dict, criterion: str) -> int:

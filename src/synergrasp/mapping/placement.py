@@ -28,15 +28,12 @@ Frames: palm poses are ``T_object_palm`` (the hand's palm site), the object's fr
 
 from __future__ import annotations
 
-import multiprocessing
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
 
-from synergrasp._validation import check_workers
 from synergrasp.generate.closing import approach, close
 from synergrasp.generate.problem import GraspProblem
 from synergrasp.generate.refine import DEFAULT_CLEARANCE, back_off
@@ -44,6 +41,7 @@ from synergrasp.generate.sdf_grid import GridSignedDistance
 from synergrasp.generate.trials import Trials, open_hand
 from synergrasp.grasp.contacts import evaluate_grasps
 from synergrasp.objects import GraspObject, parse_spec
+from synergrasp.parallel import run_tasks
 from synergrasp.progress import ProgressCallback
 from synergrasp.robots import RobotModel, load_robot, site_poses
 from synergrasp.sim.validate import GraspTester, ValidationOptions
@@ -179,20 +177,14 @@ def _posture_names(hand: RobotModel) -> tuple[str, ...]:
     return tuple(m.joint(int(m.actuator_trnid[m.actuator(n).id, 0])).name for n in names)
 
 
-_HAND: dict[str, RobotModel] = {}
-
-
-def _place_row(hand_name: str, spec: str, palm_position: np.ndarray, palm_rotation: np.ndarray,
-               actuated: np.ndarray, table: bool, first: tuple | None = None) -> dict[str, object]:
-    hand = _HAND.get(hand_name)
-    if hand is None:
-        hand = _HAND[hand_name] = load_robot(hand_name)
+def _place_row(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rotation: np.ndarray,
+               actuated: np.ndarray, table: bool, first: tuple | None) -> dict[str, object]:
     return place_grasp(hand, spec, palm_position, palm_rotation, actuated, table=table, first=first)
 
 
 def place_grasps(hand_name: str, specs: tuple[str, ...], palm_position: np.ndarray, palm_rotation: np.ndarray,
                  actuated: np.ndarray, *, groups: tuple[str, ...] | None = None, table: bool = True,
-                 workers: int | None = 1, progress: ProgressCallback | None = None) -> Placement:
+                 workers: int | None = None, progress: ProgressCallback | None = None) -> Placement:
     """Place N mapped grasps (:func:`place_grasp`), over ``workers`` processes (None: all cores).
 
     With ``groups`` (N,) (e.g. family and grasp type), a second pass makes each group consistent: a grasp that held
@@ -206,10 +198,20 @@ def place_grasps(hand_name: str, specs: tuple[str, ...], palm_position: np.ndarr
         specs: (N,) object specs; palm_position: (N, 3) [m]; palm_rotation: (N, 3, 3); actuated: (N, na) [rad].
         progress: ``progress(done, total)`` after each placement run (the second pass adds to the total).
     """
-    workers = check_workers(workers)
-    args = [(hand_name, s, p, R, a, table) for s, p, R, a in zip(specs, palm_position, palm_rotation, actuated)]
-    count = _Count(progress, len(args))
-    rows = _run_rows(args, [None] * len(args), workers, count)
+    tasks = [(s, p, R, a, table, None) for s, p, R, a in zip(specs, palm_position, palm_rotation, actuated)]
+    total, done = len(tasks), 0
+
+    def count(index: int, row: dict[str, object]) -> None:
+        nonlocal done
+        done += 1
+        if progress is not None:
+            progress(done, total)
+
+    def place(batch: list[tuple]) -> list[dict[str, object]]:
+        return run_tasks(_place_row, batch, workers=workers, setup=load_robot, setup_args=(hand_name,),
+                         on_result=count)
+
+    rows = place(tasks)
     if groups is not None:
         modal = {}
         for group in set(groups):
@@ -218,39 +220,11 @@ def place_grasps(hand_name: str, specs: tuple[str, ...], palm_position: np.ndarr
                 modal[group] = Counter(kept).most_common(1)[0][0]
         again = [i for i, (row, g) in enumerate(zip(rows, groups)) if row["held"] and g in modal
                  and row["choice"] != modal[g]]
-        count.total += len(again)
-        for i, row in zip(again, _run_rows([args[i] for i in again], [modal[groups[i]] for i in again], workers,
-                                           count)):
+        total += len(again)
+        for i, row in zip(again, place([(*tasks[i][:-1], modal[groups[i]]) for i in again])):
             if row["held"] and row["choice"] == modal[groups[i]]:
                 rows[i] = row
     return Placement(**{name: np.array([row[name] for row in rows]) for name in Placement.__dataclass_fields__})
-
-
-class _Count:
-    """Placement runs finished of ``total``, reported to a progress callback."""
-
-    def __init__(self, progress: ProgressCallback | None, total: int):
-        self.progress, self.total, self.done = progress, total, 0
-
-    def add(self) -> None:
-        self.done += 1
-        if self.progress is not None:
-            self.progress(self.done, self.total)
-
-
-def _run_rows(args: list[tuple], first: list[tuple | None], workers: int, count: _Count) -> list[dict[str, object]]:
-    rows = []
-    if workers == 1 or len(args) <= 1:
-        for a, f in zip(args, first):
-            rows.append(_place_row(*a, f))
-            count.add()
-        return rows
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=min(workers, len(args)), mp_context=context) as pool:
-        for row in pool.map(_place_row, *zip(*args), first):  # in order, as each finishes
-            rows.append(row)
-            count.add()
-    return rows
 
 
 __all__ = ["DEFAULT_OPPOSITIONS", "DEFAULT_SHIFTS", "Placement", "place_grasp", "place_grasps"]

@@ -39,7 +39,7 @@ from synergrasp.report import figures as fig
 from synergrasp.report.html import Section, Table
 from synergrasp.robots import load_robot
 from synergrasp.sim.render import render_grasp_grid
-from synergrasp.sim.validate import ValidationOptions, validate_grasp_set
+from synergrasp.sim.validate import ValidationOptions, validate_grasp_sets
 
 
 PAPER = {
@@ -145,10 +145,10 @@ def _synthesize(path: Path, model, hand, obj, s: Paper2Settings, log: Log, *, pa
         log(f"synthesize: {path} exists, kept")
         return grasps
     log(f"synthesize: {s.trials} trials, starts in a {s.radius} m ball, preshapes refined into grasps ({path.name})")
-    with log.progress("refinement attempts") as bar:
+    with log.progress("preshapes refined", s.trials) as bar:
         run = synthesize_grasps(model, hand, obj, hand_name=s.hand, object_name=s.object, n_trials=s.trials,
                                 radius=s.radius, seed=s.seed, record_path=paths, refine=True,
-                                refine_options={**(refine_options or {}), "progress": bar})
+                                refine_options={**(refine_options or {}), "workers": s.workers, "progress": bar})
     write_grasps(path, run.grasps)
     return run.grasps
 
@@ -159,15 +159,32 @@ def _preshapes(grasps: GraspSet) -> GraspSet:
                    joints=grasps.extra["preshape_joints"], success=None)
 
 
-def _validate(path: Path, grasps: GraspSet, hand, obj, s: Paper2Settings, log: Log) -> GraspSet:
-    if grasps.success is not None and path.exists():
-        log(f"validate: {path} already has its physics column, kept")
-        return grasps
-    log(f"validate: {len(grasps)} grasps of {path.name} in MuJoCo (close, then gravity in 6 directions)")
-    with log.progress("grasps", len(grasps)) as bar:
-        validated, _ = validate_grasp_set(grasps, hand, obj, workers=s.workers, progress=bar)
-    write_grasps(path, validated)
-    return validated
+def _physics(out: Path, grasps: GraspSet, synth: GraspSet, gmr_synth: GraspSet, hand, obj, s: Paper2Settings,
+             log: Log) -> tuple[GraspSet, GraspSet, GraspSet, dict[str, float]]:
+    """Physics verdicts, in one run of the worker processes, of the refined synthesized and GMR grasps (written into
+    their files), of a random subset of the feasible generated grasps (``grasps_physics.h5``) and of both kinds of
+    preshapes as synthesized (their rates only). Sets whose file already has its verdicts are kept."""
+    physics_path = out / "grasps_physics.h5"
+    physics = _complete(physics_path)
+    if physics is None or physics.success is None:
+        rng = np.random.default_rng(s.seed)
+        feasible = np.flatnonzero(grasps.feasible)
+        chosen = np.sort(rng.choice(feasible, size=min(s.validate_generated, feasible.size), replace=False))
+        physics = replace(grasps.select(chosen), success=None)
+    files = {"synth": (out / "synth.h5", synth), "gmr_synth": (out / "gmr_synth.h5", gmr_synth),
+             "generated": (physics_path, physics)}
+    pending = {name: grasps for name, (path, grasps) in files.items() if grasps.success is None or not path.exists()}
+    tested = {**pending, "synthesized_preshapes": _preshapes(synth), "gmr_preshapes": _preshapes(gmr_synth)}
+    log(f"validate: {sum(map(len, tested.values()))} grasps in MuJoCo (close, then gravity in 6 directions): "
+        + ", ".join(f"{len(g)} {name.replace('_', ' ')}" for name, g in tested.items()))
+    with log.progress("grasps", sum(map(len, tested.values()))) as bar:
+        results = validate_grasp_sets(list(tested.values()), hand, obj, workers=s.workers, progress=bar)
+    validated = {name: result[0] for name, result in zip(tested, results)}
+    for name in pending:
+        write_grasps(files[name][0], validated[name])
+    kept = {name: validated.get(name, grasps) for name, (_, grasps) in files.items()}
+    raw = {name: _rate(validated[name]) for name in ("synthesized_preshapes", "gmr_preshapes")}
+    return kept["synth"], kept["gmr_synth"], kept["generated"], raw
 
 
 def _rate(grasps: GraspSet) -> float:
@@ -269,11 +286,12 @@ def run_paper2(out: Path, figures: Path, settings: Paper2Settings, log: Log) -> 
     with log.step("paper 2: generate"):
         grasps, generate_time = _generate(out, s, hand, obj, log)
     with log.step("paper 2: learn"):
-        model = _learn(out / "model.h5", grasps, log, component_range=s.component_range, random_state=s.seed)
+        model = _learn(out / "model.h5", grasps, log, component_range=s.component_range, random_state=s.seed,
+                       workers=s.workers)
     with log.step("paper 2: learn GMR"):
         # The baseline gets the same number of Gaussians, so both models have the same capacity.
         gmr_model = _learn(out / "gmr_model.h5", grasps, log, method=GMR_METHOD,
-                           n_components=int(model.space_.n_components_), random_state=s.seed)
+                           n_components=int(model.space_.n_components_), random_state=s.seed, workers=s.workers)
     with log.step("paper 2: synthesize + refine"):
         synth = _synthesize(out / "synth.h5", model, hand, obj, s, log, paths=True)
     with log.step("paper 2: GMR synthesize + refine"):
@@ -282,21 +300,7 @@ def run_paper2(out: Path, figures: Path, settings: Paper2Settings, log: Log) -> 
         gmr_synth = _synthesize(out / "gmr_synth.h5", gmr_model, hand, obj, s, log, paths=False,
                                 refine_options={"target_epsilon": 0.0})
     with log.step("paper 2: physics"):
-        synth = _validate(out / "synth.h5", synth, hand, obj, s, log)
-        gmr_synth = _validate(out / "gmr_synth.h5", gmr_synth, hand, obj, s, log)
-        physics_path = out / "grasps_physics.h5"
-        physics = _complete(physics_path)
-        if physics is None or physics.success is None:
-            rng = np.random.default_rng(s.seed)
-            feasible = np.flatnonzero(grasps.feasible)
-            chosen = np.sort(rng.choice(feasible, size=min(s.validate_generated, feasible.size), replace=False))
-            physics = _validate(physics_path, grasps.select(chosen), hand, obj, s, log)
-        raw = {}
-        for name, refined in (("synthesized_preshapes", synth), ("gmr_preshapes", gmr_synth)):
-            log(f"validate: the {len(refined)} {name.replace('_', ' ')} as they are, before refinement")
-            with log.progress("grasps", len(refined)) as bar:
-                raw[name] = _rate(validate_grasp_set(_preshapes(refined), hand, obj, workers=s.workers,
-                                                     progress=bar)[0])
+        synth, gmr_synth, physics, raw = _physics(out, grasps, synth, gmr_synth, hand, obj, s, log)
     gen_table = generation_table(grasps, hand)
     synth_table = synthesis_table(synth, hand)
     gmr_table = synthesis_table(gmr_synth, hand)

@@ -44,9 +44,8 @@ class SitePoses:
 
 MUJOCO_BATCH = 64
 """Batches of at most this many configurations take MuJoCo's kinematics (row by row); larger ones the folded pass.
-Measured on the LWR 4+ and the SVH (``benchmarks/bench_kinematics.py``): poses and Jacobians of the fingertips cost
-MuJoCo about 30-150 us per configuration and the folded pass 3-15 ms per call whatever the batch; they break even
-near 64-128 configurations."""
+``benchmarks/bench_kinematics_engines.py`` measures both (docs/benchmarks.md): MuJoCo's cost grows with the batch,
+the folded pass's barely; they break even at about 64-128 configurations."""
 
 
 class _MujocoWorkspace:

@@ -18,19 +18,18 @@ One compiled model per process; ``mj_resetData`` between grasps; ``workers`` > 1
 
 from __future__ import annotations
 
-import multiprocessing
 import time
-from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, fields, replace
 
 import mujoco
 import numpy as np
 
-from synergrasp._validation import as_grasp_batch, check_int, check_positive, check_workers
+from synergrasp._validation import as_grasp_batch, check_int, check_positive
 from synergrasp.errors import InvalidParameterError
 from synergrasp.grasp.record import GraspSet
 from synergrasp.objects.base import GraspObject
+from synergrasp.parallel import run_tasks
 from synergrasp.robots.model import RobotModel
 from synergrasp.sim.execute import Execution, ExecutionOptions, execute_grasp
 from synergrasp.sim.scene import (
@@ -265,15 +264,8 @@ class GraspTester:
 
 # --- batches over processes ---------------------------------------------------------------------------------
 
-_WORKER: dict[str, GraspTester] = {}
-
-
-def _init_worker(hand: RobotModel, obj: GraspObject, options: ValidationOptions) -> None:
-    _WORKER["tester"] = GraspTester(hand, obj, options)
-
-
-def _run_rows(position: np.ndarray, rotation: np.ndarray, joints: np.ndarray) -> dict[str, np.ndarray]:
-    tester = _WORKER["tester"]
+def _run_rows(tester: GraspTester, position: np.ndarray, rotation: np.ndarray, joints: np.ndarray
+              ) -> dict[str, np.ndarray]:
     rows = [tester.run(position[i], rotation[i], joints[i]) for i in range(len(position))]
     return {
         "held": np.array([r[1] for r in rows], dtype=bool).reshape(len(rows), len(GRAVITY_DIRECTIONS)),
@@ -314,31 +306,20 @@ def validate_grasps(
     """
     options = options or ValidationOptions()
     position, rotation, joints = as_grasp_batch(position, rotation, joints, hand.nj)
-    workers = check_workers(workers)
     chunk = check_int("chunk", chunk, minimum=1)
     total = len(position)
     start = time.perf_counter()
     bounds = [(i, min(i + chunk, total)) for i in range(0, total, chunk)]
-    parts: list[dict[str, np.ndarray]] = []
-    if workers == 1 or len(bounds) <= 1:
-        _init_worker(hand, obj, options)
-        try:
-            for low, high in bounds:
-                parts.append(_run_rows(position[low:high], rotation[low:high], joints[low:high]))
-                if progress is not None:
-                    progress(high, total)
-        finally:
-            _WORKER.clear()
-    else:
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(workers, len(bounds)), mp_context=context,
-                                 initializer=_init_worker, initargs=(hand, obj, options)) as pool:
-            futures = [pool.submit(_run_rows, position[low:high], rotation[low:high], joints[low:high])
-                       for low, high in bounds]
-            for (low, high), future in zip(bounds, futures):
-                parts.append(future.result())
-                if progress is not None:
-                    progress(high, total)
+    tested = 0
+
+    def count(index: int, part: dict[str, np.ndarray]) -> None:
+        nonlocal tested
+        tested += len(part["held"])
+        if progress is not None:
+            progress(tested, total)
+
+    parts = run_tasks(_run_rows, [(position[low:high], rotation[low:high], joints[low:high]) for low, high in bounds],
+                      workers=workers, setup=GraspTester, setup_args=(hand, obj, options), on_result=count)
     nswitch = len(hand.clutch_couplings)
     merged = {
         name: np.concatenate([part[name] for part in parts]) if parts else np.zeros((0, *shape), dtype=dtype)
@@ -365,16 +346,29 @@ def validate_grasp_set(grasps: GraspSet, hand: RobotModel, obj: GraspObject, *,
     ``sim_condim``, ``sim_gravity``, ``sim_test_time``, ``sim_max_translation``, ``sim_max_rotation``,
     ``sim_max_start_penetration``, ``sim_noslip_iterations``, ``sim_hold_object``, ``sim_lock``).
     """
+    return validate_grasp_sets([grasps], hand, obj, options=options, workers=workers, progress=progress)[0]
+
+
+def validate_grasp_sets(sets: Sequence[GraspSet], hand: RobotModel, obj: GraspObject, *,
+                        options: ValidationOptions | None = None, workers: int | None = None,
+                        progress: Callable[[int, int], None] | None = None
+                        ) -> list[tuple[GraspSet, ValidationResult]]:
+    """:func:`validate_grasp_set` of several sets of one hand on one object in one run of the worker processes
+    (each compiles the scene once for all of them); ``progress(done, total)`` counts the grasps of every set.
+    The results' ``seconds`` is the whole run's."""
     options = options or ValidationOptions()
-    if tuple(grasps.joint_names) != tuple(hand.joint_names):
-        raise InvalidParameterError(
-            f"The grasp set's joint names must be those of hand {hand.name!r} {hand.joint_names}. "
-            f"Got {grasps.joint_names} instead."
-        )
-    result = validate_grasps(hand, obj, grasps.position, grasps.rotation, grasps.joints, options=options,
-                             workers=workers, progress=progress)
+    for grasps in sets:
+        if tuple(grasps.joint_names) != tuple(hand.joint_names):
+            raise InvalidParameterError(
+                f"The grasp set's joint names must be those of hand {hand.name!r} {hand.joint_names}. "
+                f"Got {grasps.joint_names} instead."
+            )
+    if not sets:
+        return []
+    result = validate_grasps(hand, obj, np.concatenate([g.position for g in sets]),
+                             np.concatenate([g.rotation for g in sets]), np.concatenate([g.joints for g in sets]),
+                             options=options, workers=workers, progress=progress)
     attrs = {
-        **grasps.attrs,
         "sim_friction": options.friction,
         "sim_condim": options.condim,
         "sim_gravity": options.gravity,
@@ -385,7 +379,14 @@ def validate_grasp_set(grasps: GraspSet, hand: RobotModel, obj: GraspObject, *,
         "sim_noslip_iterations": options.noslip_iterations,
         "sim_hold_object": options.execution.hold_object,
         "sim_lock": options.execution.lock if options.execution.lock is not None else not hand.backdrivable,
+        "sim_mass" if options.mass is not None else "sim_density":
+            options.mass if options.mass is not None else options.density,
     }
-    attrs["sim_mass" if options.mass is not None else "sim_density"] = (
-        options.mass if options.mass is not None else options.density)
-    return replace(grasps, success=result.success, attrs=attrs), result
+    out, low = [], 0
+    for grasps in sets:
+        rows = slice(low, low + len(grasps))
+        low = rows.stop
+        part = ValidationResult(**{f.name: getattr(result, f.name)[rows] for f in fields(ValidationResult)
+                                   if f.name != "seconds"}, seconds=result.seconds)
+        out.append((replace(grasps, success=part.success, attrs={**grasps.attrs, **attrs}), part))
+    return out
