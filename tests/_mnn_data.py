@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from synergrasp.demonstration.synthetic import demonstration_plan
-from synergrasp.mapping.demonstrations import RobotGrasps
-from synergrasp.mapping.rotations import quat_normalize
+from synergrasp.io.robot_grasps import RobotGrasps
+from synergrasp.spatial import quat_normalize
 from synergrasp.robots import load_robot
 from synergrasp.synergy import SynergyBasis
 from synergrasp.synergy.arm import CartesianSynergies

@@ -5,9 +5,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from synergrasp.mapping.clik import ClikSettings, damped_pseudo_inverse, solve_clik
-from synergrasp.mapping.rotations import matrix_to_quat, quat_to_matrix, quaternion_error
-from synergrasp.mapping.tasks import JointMap, pose_residual, positions_residual
+from synergrasp.ik.clik import ClikSettings, damped_pseudo_inverse, solve_clik
+from synergrasp.spatial import matrix_to_quat, quat_to_matrix, quaternion_error
+from synergrasp.ik.tasks import JointMap, pose_residual, positions_residual
 from synergrasp.robots import compile_model, load_robot, site_poses
 
 ORIENTATION_CHAIN = """<mujoco><compiler angle="radian"/><worldbody><body name="b">

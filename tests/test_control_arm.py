@@ -8,7 +8,7 @@ from synergrasp.control import ArmControlSettings, ArmController, JointLimits, P
 from synergrasp.errors import InvalidParameterError, NotFoundError
 from synergrasp.experiment import ARM_JOINTS, HOME, ReachOptions, ReachSimulation, table_scene
 from synergrasp.control.arm import _quaternion_error
-from synergrasp.mapping.rotations import (
+from synergrasp.spatial import (
     axis_angle_matrix,
     matrix_to_quat,
     quat_normalize,

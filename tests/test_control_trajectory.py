@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from synergrasp.control import PoseTrajectory, quintic_duration, quintic_time_law
 from synergrasp.errors import InvalidParameterError
-from synergrasp.mapping.rotations import axis_angle_matrix, matrix_log, rotation_angle
+from synergrasp.spatial import axis_angle_matrix, matrix_log, rotation_angle
 
 finite = st.floats(-1.0, 1.0, allow_nan=False)
 

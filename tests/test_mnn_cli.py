@@ -10,7 +10,7 @@ from _mnn_data import synthetic_robot_grasps
 
 from synergrasp.cli.main import main
 from synergrasp.ensemble import evaluate_grasp_networks, predict_grasp
-from synergrasp.io.mnn import read_mnn
+from synergrasp.ensemble.files import read_mnn
 from synergrasp.io.robot_grasps import write_robot_grasps
 
 NETS = 4

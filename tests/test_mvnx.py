@@ -5,7 +5,7 @@ import pytest
 
 from synergrasp.demonstration.mvnx import MvnxRecording, read_mvnx, write_mvnx
 from synergrasp.errors import FileFormatError
-from synergrasp.mapping.rotations import quat_normalize
+from synergrasp.spatial import quat_normalize
 
 
 def _recording(frames=7):

@@ -9,9 +9,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from synergrasp.mapping.demonstrations import RobotGrasps, canonical_azimuth
+from synergrasp.io.robot_grasps import RobotGrasps
+from synergrasp.mapping.demonstrations import canonical_azimuth
 from synergrasp.mapping.placement import DEFAULT_RADIAL_SHIFTS, DEFAULT_SHIFTS, place_grasp
-from synergrasp.mapping.rotations import rotation_about_z
+from synergrasp.spatial import rotation_about_z
 from synergrasp.objects import parse_spec
 from synergrasp.robots import load_robot, site_poses
 from synergrasp.sim.validate import GraspTester

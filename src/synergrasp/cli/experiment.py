@@ -27,7 +27,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run_experiment_command(args: argparse.Namespace) -> int:
     from synergrasp.experiment import PAPER1_GRASPS, run_experiment
-    from synergrasp.io.mnn import read_mnn
+    from synergrasp.ensemble.files import read_mnn
 
     networks = read_mnn(args.model)
     specs = None

@@ -8,7 +8,7 @@ from synergrasp.cli.output import print_json, print_table
 from synergrasp.ensemble import (ACTIVATIONS, PAPER_RATIO, STOP_REASONS, evaluate_grasp_networks, predict_grasp,
                                  train_grasp_networks)
 from synergrasp.ensemble.grasp_networks import HELD_OUT_FRACTION
-from synergrasp.io.mnn import read_mnn, write_mnn
+from synergrasp.ensemble.files import read_mnn, write_mnn
 from synergrasp.io.robot_grasps import read_robot_grasps
 
 

@@ -30,7 +30,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run_reach_command(args: argparse.Namespace) -> int:
     from synergrasp.ensemble import grasp_type_bit
     from synergrasp.experiment import reach_to_grasp
-    from synergrasp.io.mnn import read_mnn
+    from synergrasp.ensemble.files import read_mnn
     from synergrasp.objects import parse_spec
 
     if args.render and not args.render.lower().endswith(".png"):

@@ -9,7 +9,7 @@ One control step (period ``dt``) from the joint reference q_k::
     q_{k+1} = clip(q_k + dt qdot, lower + margin, upper - margin)       (joint limits)
 
 J^+ = J^T (J J^T)^-1 for the 6 x 7 Jacobian of the redundant LWR (damped only near a singularity,
-:func:`synergrasp.mapping.clik.damped_pseudo_inverse`); the null-space term keeps the spare degree of freedom near a
+:func:`synergrasp.ik.clik.damped_pseudo_inverse`); the null-space term keeps the spare degree of freedom near a
 rest posture. The loop is closed on the *reference* (the kinematic CLIK of the paper); the simulated arm follows q_k
 through its joint servos.
 
@@ -28,7 +28,7 @@ import numpy as np
 from synergrasp._validation import as_batch, check_positive
 from synergrasp.control.trajectory import PoseReference, PoseTrajectory
 from synergrasp.errors import InvalidParameterError, ModelError, NotFoundError
-from synergrasp.mapping.clik import damped_pseudo_inverse
+from synergrasp.ik.clik import damped_pseudo_inverse
 from synergrasp.robots.model import RobotModel
 
 
@@ -167,7 +167,7 @@ class ArmTracking:
 
 
 def _quaternion_error(q_desired: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """:func:`synergrasp.mapping.rotations.quaternion_error` of one desired unit quaternion (4,) and the current
+    """:func:`synergrasp.spatial.quaternion_error` of one desired unit quaternion (4,) and the current
     orientation R (3, 3), by MuJoCo's quaternion routines (the one-configuration path of a control loop):
     the vector part (3,) of +-Q_d * Q(R)^-1, the sign taking the shorter way round."""
     current, inverse, product = np.empty(4), np.empty(4), np.empty(4)

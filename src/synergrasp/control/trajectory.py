@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from synergrasp._validation import as_batch, check_positive
-from synergrasp.mapping.rotations import axis_angle_matrix, matrix_log, matrix_to_quat
+from synergrasp.spatial import axis_angle_matrix, matrix_log, matrix_to_quat
 
 QUINTIC_PEAK_SPEED = 15.0 / 8.0
 """Peak of s_dot in units of L / T for the quintic law (at t = T / 2)."""

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from synergrasp.errors import FileFormatError, InvalidParameterError, NotFoundError
-from synergrasp.io.atomic import atomic_open
+from synergrasp.atomic import atomic_open
 
 MVNX_NAMESPACE = "http://www.xsens.com/mvn/mvnx"
 MVNX_VERSION = "4"

@@ -27,7 +27,7 @@ from synergrasp.synergy import SynergyBasis
 from synergrasp.synergy.arm import CartesianSynergies
 
 if TYPE_CHECKING:  # the ensemble itself never needs MuJoCo
-    from synergrasp.mapping.demonstrations import RobotGrasps
+    from synergrasp.io.robot_grasps import RobotGrasps
     from synergrasp.robots.model import RobotModel
 
 FEATURE_NAMES = ("diameter", "height", "length", "grasp_type_bit")
@@ -118,9 +118,7 @@ class HandCoupling:
     @classmethod
     def from_robot(cls, model: RobotModel) -> HandCoupling:
         """The coupling of a loaded hand model."""
-        from synergrasp.mapping.hand import motor_permutation
-
-        order = motor_permutation(model)
+        order = model.actuator_coordinates
         names = tuple(model.actuator_names)
         return cls(names, tuple(model.joint_names), order, np.array(model.coupling), np.array(model.coupling_offset),
                    model.actuated_lower[order], model.actuated_upper[order])

@@ -23,7 +23,7 @@ import numpy as np
 from synergrasp._validation import as_batch, check_positive
 from synergrasp.control.trajectory import PoseTrajectory, quintic_duration
 from synergrasp.ensemble.grasp_networks import GraspPrediction
-from synergrasp.mapping.rotations import quat_to_matrix, rotation_angle
+from synergrasp.spatial import quat_to_matrix, rotation_angle
 
 
 @dataclass(frozen=True)

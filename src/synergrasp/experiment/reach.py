@@ -32,7 +32,7 @@ from synergrasp.ensemble.grasp_networks import GraspNetworks, GraspPrediction, p
 from synergrasp.errors import InvalidParameterError, NotFoundError
 from synergrasp.experiment.planner import PlanSettings, lift_trajectory, plan_grasp
 from synergrasp.experiment.scene import ARM_JOINTS, TableScene, table_scene
-from synergrasp.mapping.rotations import rotation_angle
+from synergrasp.spatial import rotation_angle
 from synergrasp.objects import parse_spec
 from synergrasp.robots import load_robot
 from synergrasp.robots.model import RobotModel

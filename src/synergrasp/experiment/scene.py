@@ -20,7 +20,7 @@ import numpy as np
 
 from synergrasp._validation import as_batch, check_positive
 from synergrasp.errors import ModelError
-from synergrasp.mapping.rotations import matrix_to_quat
+from synergrasp.spatial import matrix_to_quat
 from synergrasp.objects.base import GraspObject
 from synergrasp.robots.model import RobotModel, body_descends_from
 from synergrasp.sim.scene import (DEFAULT_CONDIM, DEFAULT_DENSITY, DEFAULT_FRICTION, DEFAULT_TIMESTEP, OBJECT_BODY,

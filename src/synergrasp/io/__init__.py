@@ -6,7 +6,7 @@
 """
 
 from synergrasp.grasp.record import GraspSet, concatenate_grasps, empty_grasp_set
-from synergrasp.io.atomic import atomic_open, atomic_path
+from synergrasp.atomic import atomic_open, atomic_path
 from synergrasp.io.grasps import GRASPS_FORMAT, GRASPS_VERSION, GraspWriter, read_grasps, write_grasps
 from synergrasp.io.model import MODEL_FORMAT, MODEL_VERSION, GMMArrays, ModelData, PCAArrays, read_model, write_model
 

@@ -12,7 +12,7 @@ import h5py
 import numpy as np
 
 from synergrasp.errors import FileFormatError, InvalidParameterError
-from synergrasp.io.atomic import atomic_path
+from synergrasp.atomic import atomic_path
 
 FORMAT_ATTR = "format"
 VERSION_ATTR = "version"
@@ -55,7 +55,7 @@ def open_for_reading(path: str | os.PathLike[str], file_format: str, version: in
 
 @contextlib.contextmanager
 def open_for_writing(path: str | os.PathLike[str], file_format: str, version: int) -> Iterator[h5py.File]:
-    """Create an HDF5 file atomically (see :func:`~synergrasp.io.atomic.atomic_path`) with its format attributes."""
+    """Create an HDF5 file atomically (see :func:`~synergrasp.atomic.atomic_path`) with its format attributes."""
     with atomic_path(path) as temporary:
         with h5py.File(temporary, "w") as handle:
             handle.attrs[FORMAT_ATTR] = file_format

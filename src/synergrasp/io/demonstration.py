@@ -1,7 +1,7 @@
 """The hand demonstration file (HDF5, one grasp per row): :func:`write_hand_recording`, :func:`read_hand_recording`.
 
 Schema: ``docs/demonstrations.md``. Attrs ``format = "synergrasp.hand_demonstrations"``, ``version = 1``,
-``fingertip_names``; datasets named as the fields of :class:`~synergrasp.demonstration.recording.HandRecording`.
+``fingertip_names``; datasets named as the fields of :class:`~synergrasp.io.recording.HandRecording`.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from dataclasses import fields
 
 import numpy as np
 
-from synergrasp.demonstration.recording import FINGERTIP_NAMES, HandRecording
+from synergrasp.io.recording import FINGERTIP_NAMES, HandRecording
 from synergrasp.errors import InvalidParameterError
 from synergrasp.io._hdf5 import file_error, open_for_reading, open_for_writing, read_array, read_strings, write_strings
 

@@ -7,12 +7,35 @@ names, joint / motor / fingertip names and the synergy bases (``hand_synergy_*``
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 
 import numpy as np
 
 from synergrasp.io._hdf5 import (file_error, open_for_reading, open_for_writing, read_array, read_attrs, read_strings,
                                  write_strings)
-from synergrasp.mapping.demonstrations import RobotGrasps
+
+@dataclass(frozen=True)
+class RobotGrasps:
+    """The robot grasp database: ``columns`` (name -> (N, ...) array or tuple of str) and ``attrs``."""
+
+    columns: dict
+    attrs: dict
+
+    def __len__(self) -> int:
+        return len(self.columns["grasp_type"])
+
+    def select(self, rows: np.ndarray) -> RobotGrasps:
+        """The database of the rows ``rows`` (bool mask (N,) or indices), attrs kept."""
+        index = np.arange(len(self))[rows]
+        return RobotGrasps({name: tuple(value[i] for i in index) if isinstance(value, tuple) else np.asarray(value)[index]
+                            for name, value in self.columns.items()}, self.attrs)
+
+    def held(self) -> RobotGrasps:
+        """The rows whose placed grasp held in physics (all rows of a file without the ``physics_hold`` column)."""
+        if "physics_hold" not in self.columns:
+            return self
+        return self.select(np.asarray(self.columns["physics_hold"]).astype(bool))
+
 
 ROBOT_GRASPS_FORMAT = "synergrasp.robot_grasps"
 ROBOT_GRASPS_VERSION = 1

@@ -35,9 +35,9 @@ import numpy as np
 
 from synergrasp.demonstration.human_arm import palm_in_hand
 from synergrasp.demonstration.mvnx import MvnxRecording
-from synergrasp.mapping.clik import ClikSettings, solve_clik
-from synergrasp.mapping.rotations import matrix_to_quat, quat_to_matrix, rotation_about_z, rotation_angle
-from synergrasp.mapping.tasks import JointMap, pose_residual
+from synergrasp.ik.clik import ClikSettings, solve_clik
+from synergrasp.spatial import matrix_to_quat, quat_to_matrix, rotation_about_z, rotation_angle
+from synergrasp.ik.tasks import JointMap, pose_residual
 from synergrasp.robots import RobotModel, compile_model, site_poses
 
 ALPHA = np.pi  # [rad] eq. (1): rotation about z aligning the MVN global frame with the robot base frame

@@ -12,21 +12,21 @@ The result's columns and attrs are those of the robot grasp file (``docs/demonst
 from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from synergrasp.demonstration.human_arm import human_hand_model
 from synergrasp.demonstration.mvnx import read_mvnx
-from synergrasp.demonstration.recording import HandRecording
+from synergrasp.io.recording import HandRecording
 from synergrasp.errors import FileFormatError
 from synergrasp.io.demonstration import read_hand_recording
+from synergrasp.io.robot_grasps import RobotGrasps
 from synergrasp.mapping.arm import ArmMapping, arm_geometry, human_motion, instrumented_arm, map_arm
 from synergrasp.mapping.hand import (HUMAN_DIGIT_BASES, R_SVHPALM_HUMANPALM, SVH_DIGIT_BASES, digit_reach, fingertip_clik,
-                                     hand_geometry, motor_permutation, scale_fingertips, synergy_clik)
+                                     hand_geometry, scale_fingertips, synergy_clik)
 from synergrasp.mapping.placement import place_grasps
-from synergrasp.mapping.rotations import axis_angle_matrix, matrix_to_quat, quat_to_matrix
+from synergrasp.spatial import axis_angle_matrix, matrix_to_quat, quat_to_matrix
 from synergrasp.progress import ProgressCallback
 from synergrasp.robots import RobotModel, load_robot, site_poses
 from synergrasp.synergy import SynergyBasis
@@ -35,29 +35,6 @@ from synergrasp.synergy.arm import CartesianSynergies
 HAND_SYNERGIES = 3
 ROBOT_START = np.array([0.0, -1.0, 0.0, 1.2, 0.0, -0.8, 0.0])  # [rad] nominal LWR posture the first solve starts from
 HAND_FILE = "hand_demonstrations.h5"
-
-
-@dataclass(frozen=True)
-class RobotGrasps:
-    """The robot grasp database: ``columns`` (name -> (N, ...) array or tuple of str) and ``attrs``."""
-
-    columns: dict
-    attrs: dict
-
-    def __len__(self) -> int:
-        return len(self.columns["grasp_type"])
-
-    def select(self, rows: np.ndarray) -> RobotGrasps:
-        """The database of the rows ``rows`` (bool mask (N,) or indices), attrs kept."""
-        index = np.arange(len(self))[rows]
-        return RobotGrasps({name: tuple(value[i] for i in index) if isinstance(value, tuple) else np.asarray(value)[index]
-                            for name, value in self.columns.items()}, self.attrs)
-
-    def held(self) -> RobotGrasps:
-        """The rows whose placed grasp held in physics (all rows of a file without the ``physics_hold`` column)."""
-        if "physics_hold" not in self.columns:
-            return self
-        return self.select(np.asarray(self.columns["physics_hold"]).astype(bool))
 
 
 SYMMETRIC_FAMILIES = ("sphere", "cylinder")
@@ -125,7 +102,7 @@ def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str
         targets[rows] = scale_fingertips(tips_palm[rows], human, robot_geometry, R_SVHPALM_HUMANPALM)
     reach_distance, _ = digit_reach(robot_hand, targets)
     motors_fit = fingertip_clik(robot_hand, targets)
-    order = motor_permutation(robot_hand)
+    order = robot_hand.actuator_coordinates
     # the robot palm in the object frame, turned to its group's azimuth, then the grasp placed on the object
     mapped_R = R_palm @ R_SVHPALM_HUMANPALM.T
     mapped_p, mapped_R = canonical_azimuth(recording.object_family, recording.grasp_type, recording.palm_position,

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from synergrasp.mapping.clik import ClikSettings, solve_clik
-from synergrasp.mapping.tasks import JointMap, positions_residual
+from synergrasp.ik.clik import ClikSettings, solve_clik
+from synergrasp.ik.tasks import JointMap, positions_residual
 from synergrasp.robots import RobotModel, body_poses, site_jacobians, site_poses
 from synergrasp.synergy import SynergyBasis
 
@@ -107,13 +107,6 @@ def digit_reach(model: RobotModel, targets: np.ndarray, settings: ClikSettings =
     return distance, best
 
 
-def motor_permutation(model: RobotModel) -> np.ndarray:
-    """(nu,) index into the actuated coordinates of each actuator's joint (actuator channel order)."""
-    m = model.mj_model
-    names = [m.joint(int(m.actuator_trnid[a, 0])).name for a in range(m.nu)]
-    return np.array([model.actuated_names.index(n) for n in names], dtype=np.int64)
-
-
 @dataclass(frozen=True)
 class FingertipMapping:
     """Fingertip CLIK result for a batch of grasps.
@@ -168,7 +161,7 @@ def synergy_clik(model: RobotModel, basis: SynergyBasis, targets: np.ndarray,
     actuator channel order); Jacobian J S. After each step the motors are clipped to their limits and re-projected
     onto the synergies. Returns (coefficients (batch, ns), mapping)."""
     targets = np.asarray(targets, dtype=np.float64)
-    order = motor_permutation(model)
+    order = model.actuator_coordinates
     S = np.zeros((model.na, basis.components_.shape[0]))
     S[order] = basis.components_.T  # synergy directions in actuated order
     mean = np.zeros(model.na)

@@ -22,11 +22,11 @@ from synergrasp.ensemble.grasp_networks import HELD_OUT_FRACTION, train_grasp_ne
 from synergrasp.errors import FileFormatError
 from synergrasp.experiment.paper1 import PAPER1_GRASPS, ExperimentGrasp, ExperimentResult, run_experiment
 from synergrasp.experiment.reach import ReachOptions, reach_scene, run_reach
-from synergrasp.io.atomic import atomic_open
+from synergrasp.atomic import atomic_open
 from synergrasp.io.demonstration import read_hand_recording
-from synergrasp.io.mnn import read_mnn, write_mnn
-from synergrasp.io.robot_grasps import read_robot_grasps, write_robot_grasps
-from synergrasp.mapping.demonstrations import HAND_FILE, RobotGrasps, map_demonstrations
+from synergrasp.ensemble.files import read_mnn, write_mnn
+from synergrasp.io.robot_grasps import RobotGrasps, read_robot_grasps, write_robot_grasps
+from synergrasp.mapping.demonstrations import HAND_FILE, map_demonstrations
 from synergrasp.pipeline.foundation import Log, draw_once
 from synergrasp.report.html import Section, Table
 from synergrasp.report.paper1_figures import mapping_error_figure, network_mse_figure

@@ -169,6 +169,13 @@ class RobotModel:
         """(na,) upper limits of the actuated coordinates."""
         return self.joint_upper[self.actuated_joints]
 
+    @property
+    def actuator_coordinates(self) -> np.ndarray:
+        """(nu,) int: the index into the actuated coordinates of the joint each actuator drives (actuator order)."""
+        m = self.mj_model
+        names = [m.joint(int(m.actuator_trnid[a, 0])).name for a in range(m.nu)]
+        return np.array([self.actuated_names.index(n) for n in names], dtype=np.int64)
+
     def joint_index(self, name: str) -> int:
         """Index of joint ``name`` in ``joint_names``."""
         try:

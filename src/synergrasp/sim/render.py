@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from synergrasp.errors import SynergraspError
-from synergrasp.io import atomic_path
+from synergrasp.atomic import atomic_path
 from synergrasp.objects.base import GraspObject
 from synergrasp.robots.model import RobotModel
 from synergrasp.sim.scene import Scene, build_scene

@@ -11,7 +11,7 @@ reading, ``reference="identity"``) is consistent only while every palm orientati
 object frame; the robot palm of a grasp from above (palm facing down, -z) is about 180 degrees from it, eta is then
 about 0 and sensor noise flips the row's sign, which splits alpha_eps of one object family into two clusters. By
 default (``reference="mean"``) each orientation is therefore taken relative to the set's mean orientation
-q_ref (:func:`~synergrasp.mapping.rotations.quat_mean`): q_rel = q * q_ref^-1 (R = R_rel R_ref: the rotation from
+q_ref (:func:`~synergrasp.spatial.quat_mean`): q_rel = q * q_ref^-1 (R = R_rel R_ref: the rotation from
 the mean palm orientation to this one, its axis in object-frame coordinates), sign eta_rel >= 0; E holds the vector
 parts of q_rel and eqs. (7)-(8) give q_rel, so q = q_rel * q_ref. With q_ref = identity this is eqs. (5)-(8) as
 printed.
@@ -25,7 +25,7 @@ from sklearn.decomposition import PCA
 
 from synergrasp._validation import as_batch, check_choice
 from synergrasp.errors import InvalidParameterError
-from synergrasp.mapping.rotations import (quat_conjugate, quat_mean, quat_multiply, quat_normalize, quat_to_matrix,
+from synergrasp.spatial import (quat_conjugate, quat_mean, quat_multiply, quat_normalize, quat_to_matrix,
                                           rotation_angle)
 
 ORIENTATION_REFERENCES = ("mean", "identity")

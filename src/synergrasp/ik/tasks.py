@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from synergrasp.mapping.clik import Residual
-from synergrasp.mapping.rotations import matrix_to_quat, quaternion_error
+from synergrasp.ik.clik import Residual
+from synergrasp.spatial import matrix_to_quat, quaternion_error
 from synergrasp.robots import RobotModel, site_poses_and_jacobians
 
 
