@@ -12,23 +12,14 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import time
 
 import mujoco
 import numpy as np
+from bench_kinematics import _best_of  # this folder is on the path of a script run from it
 
 from synergrasp.robots import kinematics, load_robot
 
 BATCHES = (1, 8, 32, 64, 128, 256, 1024)
-
-
-def _best_of(repeat: int, function) -> float:
-    best = np.inf
-    for _ in range(repeat):
-        start = time.perf_counter()
-        function()
-        best = min(best, time.perf_counter() - start)
-    return best
 
 
 def _run(model, q, sites, threshold: int):

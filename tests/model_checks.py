@@ -94,3 +94,11 @@ def assert_contact_sites_on_surfaces(xml_path, sidecar_path) -> None:
     np.testing.assert_allclose(dist[:, 0], 0.0, atol=5e-4, err_msg=str(sites))
     np.testing.assert_allclose(dist[:, 1], 1e-3, atol=2e-4)  # +z leaves the link
     assert np.all(dist[:, 2] < -8e-4)  # -z goes into it
+
+
+def palm_height(hand) -> float:
+    """Height [m] of ``hand``'s palm site over its root origin along the root z axis, at the zero posture, read from
+    the model (for the Barrett hand: the palm surface, with root z the approach axis)."""
+    from synergrasp.robots import site_poses
+
+    return float(site_poses(hand, np.zeros(hand.nj), [hand.palm_site]).position[0, 2])

@@ -111,3 +111,29 @@ def test_render_shows_the_object_and_the_hand(tmp_path, capsys):
     orange = lambda img: np.mean((img[..., 0] - img[..., 2]) > 0.3)  # noqa: E731
     assert orange(a) < 0.001 < orange(b)
     assert np.std(a) > 0.02  # not a blank frame
+
+
+def test_help_of_every_command_loads_no_mujoco_sklearn_or_h5py():
+    """``synergrasp --help`` and every (sub)command's ``--help``, each in a fresh interpreter: the heavy libraries
+    are imported only when a command runs."""
+    script = """
+import contextlib, io, json, sys
+from synergrasp.cli.main import build_parser, main
+parser = build_parser()
+commands = [[]]
+for action in parser._subparsers._group_actions:
+    for name, sub in action.choices.items():
+        commands.append([name])
+        for inner in sub._subparsers._group_actions if sub._subparsers else ():
+            commands += [[name, child] for child in inner.choices]
+loaded = {}
+for command in commands:
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):
+        main([*command, "--help"])
+    loaded[" ".join(command)] = [m for m in ("mujoco", "sklearn", "h5py") if m in sys.modules]
+print(json.dumps(loaded))
+"""
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    loaded = json.loads(result.stdout)
+    assert "mnn train" in loaded and "demo" in loaded and len(loaded) > 15
+    assert {command: modules for command, modules in loaded.items() if modules} == {}

@@ -31,10 +31,11 @@ from synergrasp.grasp.contacts import evaluate_grasps, hand_surface_points, poin
 from synergrasp.grasp.record import GraspSet
 from synergrasp.objects import get_object
 from synergrasp.robots import body_poses, load_robot
+from model_checks import palm_height
 
 RADIUS = 0.04
-PALM_HEIGHT = 0.0784
-"""Palm surface height in the Barrett root frame [m] (barrett.xml); the root z axis is the approach axis."""
+PALM_HEIGHT = palm_height(load_robot("barrett"))
+"""Palm surface height in the Barrett root frame [m], from its palm site; the root z axis is the approach axis."""
 R_OBJECT_ROOT = np.column_stack([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
 """Root z (approach) along the object +x: the palm faces the sphere from -x."""
 DEPTH = 0.01

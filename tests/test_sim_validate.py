@@ -20,6 +20,7 @@ from synergrasp.robots import load_robot
 from synergrasp.sim.execute import ExecutionOptions, closing_mask, execute_grasp
 from synergrasp.sim.scene import DEFAULT_DENSITY, DEFAULT_FRICTION, DEFAULT_TIMESTEP, physics_scene
 from synergrasp.sim.validate import GRAVITY_DIRECTIONS, GraspTester, ValidationOptions, validate_grasps
+from model_checks import palm_height
 
 RADIUS = 0.03
 """Radius of the test cylinder [m] (height 0.2, axis along the object z)."""
@@ -27,8 +28,8 @@ RADIUS = 0.03
 # Hand root frame in the object frame: the flexion axes (root x) along the cylinder axis, the approach (root z)
 # along the object +x, so the palm faces the cylinder from -x.
 R_OBJECT_ROOT = np.column_stack([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
-PALM_HEIGHT = 0.0784
-"""Palm surface height in the Barrett root frame [m] (barrett.xml)."""
+PALM_HEIGHT = palm_height(load_robot("barrett"))
+"""Palm surface height in the Barrett root frame [m], from its palm site; the root z axis is the approach axis."""
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from synergrasp.demonstration.synthetic import synthesize_demonstrations
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -17,6 +16,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_demonstrate(args: argparse.Namespace) -> int:
+    from synergrasp.demonstration.synthetic import synthesize_demonstrations
+
     path, recording = synthesize_demonstrations(args.out, args.subjects, args.seed)
     if not args.quiet:
         print(f"{len(recording)} hand postures in {path}, {len(recording)} MVNX arm recordings in {args.out}")

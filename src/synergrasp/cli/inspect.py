@@ -7,8 +7,6 @@ from collections import Counter
 from pathlib import Path
 
 from synergrasp.cli.output import print_json
-from synergrasp.demonstration.mvnx import read_mvnx
-from synergrasp.io.demonstration import read_hand_recording
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -19,6 +17,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def summary(path: str) -> dict:
+    from synergrasp.demonstration.mvnx import read_mvnx
+    from synergrasp.io.demonstration import read_hand_recording
+
     """A recording's summary as plain data."""
     if Path(path).suffix.lower() == ".mvnx":
         rec = read_mvnx(path)

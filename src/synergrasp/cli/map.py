@@ -7,8 +7,6 @@ import argparse
 import numpy as np
 
 from synergrasp.cli.output import print_json
-from synergrasp.io.robot_grasps import write_robot_grasps
-from synergrasp.mapping.demonstrations import map_demonstrations
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -23,6 +21,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_map(args: argparse.Namespace) -> int:
+    from synergrasp.io.robot_grasps import write_robot_grasps
+    from synergrasp.mapping.demonstrations import map_demonstrations
+
     grasps = map_demonstrations(args.directory, args.hand, args.arm, workers=args.workers)
     write_robot_grasps(args.out, grasps)
     held = grasps.columns["physics_hold"]

@@ -8,8 +8,6 @@ from synergrasp.cli.output import print_json, print_table
 from synergrasp.ensemble import (ACTIVATIONS, PAPER_RATIO, STOP_REASONS, evaluate_grasp_networks, predict_grasp,
                                  train_grasp_networks)
 from synergrasp.ensemble.grasp_networks import HELD_OUT_FRACTION
-from synergrasp.ensemble.files import read_mnn, write_mnn
-from synergrasp.io.robot_grasps import read_robot_grasps
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -44,6 +42,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_train(args: argparse.Namespace) -> int:
+    from synergrasp.ensemble.files import write_mnn
+    from synergrasp.io.robot_grasps import read_robot_grasps
     from synergrasp.robots import load_robot
 
     grasps = read_robot_grasps(args.grasps)
@@ -69,6 +69,8 @@ def run_train(args: argparse.Namespace) -> int:
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
+    from synergrasp.ensemble.files import read_mnn
+
     evaluation = evaluate_grasp_networks(read_mnn(args.model))
     if args.figure:
         from synergrasp.report.figures import save_figure
@@ -97,6 +99,8 @@ def run_evaluate(args: argparse.Namespace) -> int:
 
 
 def run_predict(args: argparse.Namespace) -> int:
+    from synergrasp.ensemble.files import read_mnn
+
     networks = read_mnn(args.model)
     prediction = predict_grasp(networks, args.object, args.grasp)
     result = {"object": args.object, "grasp": args.grasp, "features": prediction.features,

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 
 from synergrasp.cli.output import print_json, print_table
-from synergrasp.robots import builtin_robot_names, load_robot
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -15,6 +14,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def robot_summary(name: str) -> dict:
+    from synergrasp.robots import load_robot
+
     """Name, kind, joints, actuators and MJCF path of a built-in robot, as plain data."""
     model = load_robot(name)
     return {
@@ -30,6 +31,8 @@ def robot_summary(name: str) -> dict:
 
 
 def run_robots(args: argparse.Namespace) -> int:
+    from synergrasp.robots import builtin_robot_names
+
     summaries = [robot_summary(name) for name in builtin_robot_names()]
     if args.json:
         print_json(summaries)

@@ -7,21 +7,30 @@ ensemble, and their use from object size and grasp type to hand and arm synergy 
   :func:`nguyen_widrow`, :class:`LMSettings`, :func:`train_lm`, :func:`damped_step`.
 """
 
-from synergrasp.ensemble.division import DIVISION, divide_rand
-from synergrasp.ensemble.estimator import EnsembleRegressor
-from synergrasp.ensemble.grasp_networks import (ARM_OUTPUT_NAMES, FEATURE_NAMES, GRASP_TYPE_BITS, HAND_OUTPUT_NAMES,
-                                                PAPER_RATIO, GraspNetworks, GraspPrediction, HandCoupling, HeldOut, NetworkEvaluation,
-                                                evaluate_grasp_networks, grasp_features, grasp_type_bit,
-                                                held_out_objects, predict_grasp, spec_features, train_grasp_networks)
-from synergrasp.ensemble.levenberg_marquardt import STOP_REASONS, LMResult, LMSettings, damped_step, train_lm
-from synergrasp.ensemble.network import ACTIVATIONS, Architecture, forward, jacobian, nguyen_widrow
-from synergrasp.ensemble.scaling import MinMaxScaling
+from importlib import import_module
 
-__all__ = [
-    "ACTIVATIONS", "ARM_OUTPUT_NAMES", "DIVISION", "FEATURE_NAMES", "GRASP_TYPE_BITS", "HAND_OUTPUT_NAMES",
-    "PAPER_RATIO", "STOP_REASONS", "Architecture",
-    "EnsembleRegressor", "GraspNetworks", "GraspPrediction", "HandCoupling", "HeldOut", "LMResult", "LMSettings",
-    "MinMaxScaling", "NetworkEvaluation", "damped_step", "divide_rand", "evaluate_grasp_networks", "forward",
-    "grasp_features", "grasp_type_bit", "held_out_objects", "jacobian", "nguyen_widrow", "predict_grasp",
-    "spec_features", "train_grasp_networks", "train_lm",
-]
+_HOMES = {
+    "DIVISION": "division", "divide_rand": "division",
+    "EnsembleRegressor": "estimator",
+    **{name: "grasp_networks" for name in (
+        "ARM_OUTPUT_NAMES", "FEATURE_NAMES", "GRASP_TYPE_BITS", "HAND_OUTPUT_NAMES", "PAPER_RATIO", "GraspNetworks",
+        "GraspPrediction", "HandCoupling", "HeldOut", "NetworkEvaluation", "evaluate_grasp_networks", "grasp_features",
+        "grasp_type_bit", "held_out_objects", "predict_grasp", "spec_features", "train_grasp_networks")},
+    **{name: "levenberg_marquardt" for name in ("STOP_REASONS", "LMResult", "LMSettings", "damped_step", "train_lm")},
+    **{name: "network" for name in ("ACTIVATIONS", "Architecture", "forward", "jacobian", "nguyen_widrow")},
+    "MinMaxScaling": "scaling",
+}
+"""Where each public name lives: a name is imported from its module when first used, so that importing one module
+of the package (the command line's help) does not load scikit-learn with the estimator."""
+
+
+def __getattr__(name: str) -> object:
+    home = _HOMES.get(name)
+    if home is None:
+        raise AttributeError(f"module 'synergrasp.ensemble' has no attribute {name!r}")
+    value = getattr(import_module(f"synergrasp.ensemble.{home}"), name)
+    globals()[name] = value
+    return value
+
+
+__all__ = sorted(_HOMES)

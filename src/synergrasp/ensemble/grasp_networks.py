@@ -20,13 +20,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from synergrasp._validation import check_int, check_positive
-from synergrasp.ensemble.estimator import EnsembleRegressor
 from synergrasp.errors import InvalidParameterError, NotFoundError
 from synergrasp.objects import Box, Cylinder, Sphere, parse_spec
-from synergrasp.synergy import SynergyBasis
-from synergrasp.synergy.arm import CartesianSynergies
 
-if TYPE_CHECKING:  # the ensemble itself never needs MuJoCo
+if TYPE_CHECKING:  # the ensemble itself never needs MuJoCo; scikit-learn only where it trains or predicts
+    from synergrasp.ensemble.estimator import EnsembleRegressor
+    from synergrasp.synergy import SynergyBasis
+    from synergrasp.synergy.arm import CartesianSynergies
     from synergrasp.io.robot_grasps import RobotGrasps
     from synergrasp.robots.model import RobotModel
 
@@ -232,6 +232,10 @@ def train_grasp_networks(grasps: RobotGrasps, hand: RobotModel, n_networks: int 
                                     f"Got {np.count_nonzero(~test)} instead.")
     targets = {"hand": np.asarray(grasps.columns["hand_synergies"], dtype=np.float64),
                "arm": np.asarray(grasps.columns["arm_synergies"], dtype=np.float64)}
+    from synergrasp.ensemble.estimator import EnsembleRegressor
+    from synergrasp.synergy import SynergyBasis
+    from synergrasp.synergy.arm import CartesianSynergies
+
     ensembles = {name: EnsembleRegressor(n_networks, tuple(hidden), activation, random_state + k).fit(
         features[~test], y[~test]) for k, (name, y) in enumerate(targets.items())}
     attrs = grasps.attrs

@@ -463,18 +463,6 @@ def geom_clearance(
     return GeomClearance(distance=distance, witness=witness, near=near)
 
 
-def penetration_depth(
-    hand: RobotModel,
-    obj: SignedDistanceObject,
-    body_position: np.ndarray,
-    body_rotation: np.ndarray,
-    tolerances: Tolerances,
-) -> np.ndarray:
-    """Deepest penetration (batch,) [m] (>= 0) of the hand's collision geoms into ``obj`` (see :func:`geom_clearance`)."""
-    clearance = geom_clearance(hand, obj, body_position, body_rotation, tolerances)
-    return np.maximum(-clearance.distance.min(axis=1), 0.0)
-
-
 def _as_grasps(hand: RobotModel, position: object, rotation: object, joints: object) -> tuple[np.ndarray, ...]:
     h, _ = as_batch("position", position, (3,))
     R, _ = as_batch("rotation", rotation, (3, 3))

@@ -16,7 +16,6 @@ from synergrasp.errors import InvalidParameterError
 
 POSE_FEATURE_NAMES = ("o1_x", "o1_y", "o1_z", "o2_x", "o2_y", "o2_z", "h_x", "h_y", "h_z")
 N_POSE_FEATURES = len(POSE_FEATURE_NAMES)
-ROTATION_COLUMNS = slice(0, 6)
 POSITION_COLUMNS = slice(6, 9)
 POSTURE_COLUMNS = slice(9, None)
 # Columns sharing one scale in model coordinates: the rotation block keeps the unit-vector geometry (so a Euclidean

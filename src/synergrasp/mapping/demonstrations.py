@@ -33,7 +33,6 @@ from synergrasp.synergy import SynergyBasis
 from synergrasp.synergy.arm import CartesianSynergies
 
 HAND_SYNERGIES = 3
-ROBOT_START = np.array([0.0, -1.0, 0.0, 1.2, 0.0, -0.8, 0.0])  # [rad] nominal LWR posture the first solve starts from
 HAND_FILE = "hand_demonstrations.h5"
 
 

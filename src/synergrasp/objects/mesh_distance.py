@@ -75,14 +75,6 @@ def closest_points_on_triangles(points: np.ndarray, triangles: np.ndarray) -> tu
     return candidates[feature, np.arange(len(points))], feature
 
 
-def _barycentric_grid(level: int) -> np.ndarray:
-    """Barycentric weights (m, 3) of a triangular grid with ``level`` subdivisions per edge."""
-    i, j = np.meshgrid(np.arange(level + 1), np.arange(level + 1), indexing="ij")
-    keep = i + j <= level
-    u, v = i[keep] / level, j[keep] / level
-    return np.stack([1.0 - u - v, u, v], axis=1)
-
-
 class MeshDistanceField:
     """Signed distance to a watertight mesh given by ``vertices`` (V, 3) [m] and ``faces`` (F, 3) (outward
     counter-clockwise). ``max_edge`` [m]: the longest triangle edge in the query structure; :attr:`error_bound`

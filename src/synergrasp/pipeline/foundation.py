@@ -16,11 +16,8 @@ from synergrasp.report.html import Section
 from synergrasp.robots import builtin_robot_names, load_robot, site_poses
 from synergrasp.sim.render import render_grasp, save_png
 
-Log = Console
-"""What the pipeline's steps report to: lines, progress and step times (:class:`synergrasp.progress.Console`)."""
 
-
-def draw_once(path: Path, draw: Callable[[], object], log: Log) -> Path:
+def draw_once(path: Path, draw: Callable[[], object], log: Console) -> Path:
     """Write the figure ``draw()`` returns (a matplotlib figure, or an RGB image array) to ``path`` unless that file
     is there already (a re-run keeps it); return ``path``."""
     if not path.exists():
@@ -72,7 +69,7 @@ def _closed_pose(name: str, fraction: float) -> np.ndarray:
     return robot.joints_from_actuated(actuated)
 
 
-def robots_section(figures: Path, log: Log) -> tuple[list[dict], Section]:
+def robots_section(figures: Path, log: Console) -> tuple[list[dict], Section]:
     """Check and render every built-in robot; return the checks and the report section."""
     log("robots: compile every built-in MJCF, check batched kinematics against MuJoCo, render")
     checks = [_kinematics_check(name) for name in builtin_robot_names()]

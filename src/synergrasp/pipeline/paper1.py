@@ -27,7 +27,8 @@ from synergrasp.io.demonstration import read_hand_recording
 from synergrasp.ensemble.files import read_mnn, write_mnn
 from synergrasp.io.robot_grasps import RobotGrasps, read_robot_grasps, write_robot_grasps
 from synergrasp.mapping.demonstrations import HAND_FILE, map_demonstrations
-from synergrasp.pipeline.foundation import Log, draw_once
+from synergrasp.pipeline.foundation import draw_once
+from synergrasp.progress import Console
 from synergrasp.report.html import Section, Table
 from synergrasp.report.paper1_figures import mapping_error_figure, network_mse_figure
 from synergrasp.robots import load_robot
@@ -84,7 +85,7 @@ class Paper1Settings:
     workers: int | None = None
 
 
-def _demonstrate(folder: Path, s: Paper1Settings, log: Log) -> tuple[str, ...]:
+def _demonstrate(folder: Path, s: Paper1Settings, log: Console) -> tuple[str, ...]:
     """The demonstrations' object specs, after writing the demonstrations unless they are there and complete."""
     path = folder / HAND_FILE
     expected = s.demonstrations or len(demonstration_plan(s.subjects, s.seed))
@@ -99,7 +100,7 @@ def _demonstrate(folder: Path, s: Paper1Settings, log: Log) -> tuple[str, ...]:
     return synthesize_demonstrations(folder, s.subjects, s.seed, s.demonstrations)[1].object_spec
 
 
-def _map(path: Path, folder: Path, specs: tuple[str, ...], workers: int | None, log: Log) -> RobotGrasps:
+def _map(path: Path, folder: Path, specs: tuple[str, ...], workers: int | None, log: Console) -> RobotGrasps:
     """The robot grasp database of the demonstrations in ``folder`` (``specs``: their objects, in order)."""
     try:
         grasps = read_robot_grasps(path)
@@ -116,7 +117,7 @@ def _map(path: Path, folder: Path, specs: tuple[str, ...], workers: int | None, 
     return grasps
 
 
-def _networks(path: Path, grasps: RobotGrasps, s: Paper1Settings, log: Log) -> GraspNetworks:
+def _networks(path: Path, grasps: RobotGrasps, s: Paper1Settings, log: Console) -> GraspNetworks:
     try:
         networks = read_mnn(path)
         log(f"networks: {path} exists, kept")
@@ -157,7 +158,7 @@ def _render_choice(grasps: tuple[tuple[str, str], ...], figures: Path, hold_time
 
 
 def _experiment(path: Path, networks: GraspNetworks, grasps: RobotGrasps, renders: dict[int, tuple[Path, str]],
-                s: Paper1Settings, log: Log) -> tuple[ExperimentResult, float | None]:
+                s: Paper1Settings, log: Console) -> tuple[ExperimentResult, float | None]:
     kept = _read_experiment(path, s.grasps)
     if kept is not None:
         log(f"experiment: {path} exists, kept")
@@ -272,7 +273,7 @@ def _mapping_rows(m: dict) -> list[list[object]]:
 
 
 def _figures(figures: Path, grasps: RobotGrasps, evaluation: NetworkEvaluation,
-             log: Log) -> list[tuple[Path, str, int]]:
+             log: Console) -> list[tuple[Path, str, int]]:
     """The network figure (paper 1, fig. 3) and the mapping errors; each drawn only if its file is missing."""
     made = []
     for name, caption, width, draw in (
@@ -285,7 +286,7 @@ def _figures(figures: Path, grasps: RobotGrasps, evaluation: NetworkEvaluation,
     return made
 
 
-def run_paper1(out: Path, figures: Path, settings: Paper1Settings, log: Log) -> tuple[dict, list[Section]]:
+def run_paper1(out: Path, figures: Path, settings: Paper1Settings, log: Console) -> tuple[dict, list[Section]]:
     """Run paper 1's pipeline into ``out`` (figures into ``figures``); return its metrics and report sections."""
     s = settings
     folder = out / "demonstrations"

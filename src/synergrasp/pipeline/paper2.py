@@ -34,8 +34,9 @@ from synergrasp.graspable.service import (
 from synergrasp.errors import FileFormatError
 from synergrasp.io import GraspWriter, read_grasps, read_model, write_grasps, write_model
 from synergrasp.objects import get_object
-from synergrasp.pipeline.foundation import Log, draw_once
+from synergrasp.pipeline.foundation import draw_once
 from synergrasp.report import figures as fig
+from synergrasp.progress import Console
 from synergrasp.report.html import Section, Table
 from synergrasp.robots import load_robot
 from synergrasp.sim.render import render_grasp_grid
@@ -93,7 +94,7 @@ def _complete(path: Path) -> GraspSet | None:
     return grasps if bool(grasps.attrs.get("complete", True)) and not grasps.attrs.get("interrupted", False) else None
 
 
-def _generate(out: Path, s: Paper2Settings, hand, obj, log: Log) -> tuple[GraspSet, float | None]:
+def _generate(out: Path, s: Paper2Settings, hand, obj, log: Console) -> tuple[GraspSet, float | None]:
     path = out / "grasps.h5"
     grasps = _complete(path)
     if grasps is not None:
@@ -122,7 +123,7 @@ def _generate(out: Path, s: Paper2Settings, hand, obj, log: Log) -> tuple[GraspS
     return grasps, wall
 
 
-def _learn(path: Path, grasps: GraspSet, log: Log, **options: Any):
+def _learn(path: Path, grasps: GraspSet, log: Console, **options: Any):
     if path.exists():
         try:
             model = model_from_data(read_model(path))
@@ -137,7 +138,7 @@ def _learn(path: Path, grasps: GraspSet, log: Log, **options: Any):
     return model
 
 
-def _synthesize(path: Path, model, hand, obj, s: Paper2Settings, log: Log, *, paths: bool,
+def _synthesize(path: Path, model, hand, obj, s: Paper2Settings, log: Console, *, paths: bool,
                 refine_options: dict | None = None) -> GraspSet:
     """Synthesize the protocol's trials and refine each preshape into a grasp in contact (preshapes kept)."""
     grasps = _complete(path)
@@ -160,7 +161,7 @@ def _preshapes(grasps: GraspSet) -> GraspSet:
 
 
 def _physics(out: Path, grasps: GraspSet, synth: GraspSet, gmr_synth: GraspSet, hand, obj, s: Paper2Settings,
-             log: Log) -> tuple[GraspSet, GraspSet, GraspSet, dict[str, float]]:
+             log: Console) -> tuple[GraspSet, GraspSet, GraspSet, dict[str, float]]:
     """Physics verdicts, in one run of the worker processes, of the refined synthesized and GMR grasps (written into
     their files), of a random subset of the feasible generated grasps (``grasps_physics.h5``) and of both kinds of
     preshapes as synthesized (their rates only). Sets whose file already has its verdicts are kept."""
@@ -192,7 +193,7 @@ def _rate(grasps: GraspSet) -> float:
 
 
 def _figures(figures: Path, hand, obj, grasps: GraspSet, model, synth: GraspSet, physics: GraspSet,
-             log: Log) -> list[tuple[Path, str, int]]:
+             log: Console) -> list[tuple[Path, str, int]]:
     """Paper 2's figures 1-6 and a physics grid; each is drawn only if its file is missing."""
     feasible = grasps.select(grasps.feasible)
     surface = obj.sample_surface(3000, seed=0).points
@@ -254,7 +255,8 @@ def _comparison(gen: dict, summary, synth: dict, gmr: dict, generate_time: float
         ["Gaussians K (BIC)", str(PAPER["components"]),
          f"{summary.n_components} ({summary.criterion}; the paper's formula: "
          f"{summary.n_components_by_criterion.get('paper')})",
-         "the paper's printed BIC counts one parameter per component, so it keeps falling: see Fig. 3"],
+         "the paper's printed BIC counts one parameter per component, so it hardly penalizes K: its minimum is "
+         "where EM happened to fit best (Fig. 3)"],
         ["iterations to the threshold", f"{PAPER['iterations'][0]}-{PAPER['iterations'][1]}", iterations,
          "ours: normalized ascent on the log-likelihood with an adaptive step, not 0.01 x the likelihood gradient; "
          "starts inside the graspable space need 0"],
@@ -278,7 +280,7 @@ def _comparison(gen: dict, summary, synth: dict, gmr: dict, generate_time: float
     return rows
 
 
-def run_paper2(out: Path, figures: Path, settings: Paper2Settings, log: Log) -> tuple[dict, list[Section]]:
+def run_paper2(out: Path, figures: Path, settings: Paper2Settings, log: Console) -> tuple[dict, list[Section]]:
     """Run paper 2's pipeline into ``out``; return its metrics and report sections."""
     s = settings
     hand = load_robot(s.hand)

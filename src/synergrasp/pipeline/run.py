@@ -16,9 +16,9 @@ from synergrasp.progress import Console
 from synergrasp.report.html import Section, write_report
 
 PAPERS = (1, 2)
-EXPECTED_MINUTES = {None: 15, 1: 7, 2: 9}
+EXPECTED_MINUTES = {None: 13, 1: 5, 2: 8}
 """[min] how long a fresh run took on the 2-core reference machine of docs/benchmarks.md, by ``paper`` (its step
-table: paper 1's steps 6.2 min, paper 2's 8.7 min)."""
+table: paper 1's steps 4.8 min, paper 2's 7.5 min)."""
 
 
 def run_demo(out: str | Path, *, paper: int | None = None, paper1: Paper1Settings | None = None,
