@@ -68,7 +68,7 @@ class Paper2Settings:
         seed: seed of generation jitter, learning and synthesis starts.
         validate_generated: how many feasible generated grasps (a random subset) are tested in physics.
         component_range: the numbers of Gaussians the BIC sweep tries (paper: up to about 30).
-        workers: processes for generation and physics (None: all cores).
+        workers: processes for generation, learning, refinement and physics (None: all cores).
     """
 
     hand: str = "barrett"
