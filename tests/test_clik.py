@@ -97,14 +97,13 @@ def test_pseudo_inverse_right_inverse_and_projector():
 
 def test_svh_posture_mapped_from_equivalent_human_fingertips_is_recovered():
     from synergrasp.demonstration.human_arm import human_hand_model
-    from synergrasp.mapping.hand import (HUMAN_DIGIT_BASES, R_SVHPALM_HUMANPALM, SVH_DIGIT_BASES, digit_reach,
-                                         fingertip_clik, hand_geometry, scale_fingertips)
+    from synergrasp.mapping.hand import R_SVHPALM_HUMANPALM, digit_reach, fingertip_clik, hand_geometry, scale_fingertips
 
     hand = load_robot("schunk_svh")
     rng = np.random.default_rng(7)
     motors = rng.uniform(0.15, 0.85, (4, hand.na)) * hand.actuated_upper
     tips = site_poses(hand, hand.joints_from_actuated(motors), hand.fingertip_sites).position
-    robot, human = hand_geometry(hand, SVH_DIGIT_BASES), hand_geometry(human_hand_model(0.18), HUMAN_DIGIT_BASES)
+    robot, human = hand_geometry(hand), hand_geometry(human_hand_model(0.18))
     # invert the mapping by hand: robot palm frame -> per-digit unscaling -> human palm axes
     in_palm = (tips - robot.palm_position) @ robot.palm_rotation
     human_tips = human.bases + ((in_palm - robot.bases) / (robot.lengths / human.lengths)[:, None]) @ R_SVHPALM_HUMANPALM

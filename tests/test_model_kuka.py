@@ -249,8 +249,9 @@ def test_combined_sidecar_is_the_arm_sidecar_plus_the_prefixed_hand_sidecar():
     assert len(side["max_velocity"]) == 27 and all(v == np.inf for v in side["max_velocity"][7:])
     assert side["palm_site"] == HAND_PREFIX + hand_side["palm_site"]
     assert side["approach_axis"] == hand_side["approach_axis"]
-    for key in ("fingertip_sites", "contact_sites"):
+    for key in ("fingertip_sites", "contact_sites", "posture_actuators", "digit_bases"):
         assert side[key] == [HAND_PREFIX + s for s in hand_side[key]], key
+    assert side["opposition_actuator"] == HAND_PREFIX + hand_side["opposition_actuator"]
 
 
 def test_combined_sidecar_sites_exist(combined):

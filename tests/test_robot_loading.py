@@ -46,6 +46,22 @@ def test_user_hand_with_sidecar_beside_it(tmp_path):
     assert hand.contact_sites == ("left_tip", "right_tip") and hand.palm_site == "palm_centre"
 
 
+def test_user_hand_names_its_digit_bases_and_opposition_actuator(tmp_path):
+    from synergrasp.mapping.hand import hand_geometry
+
+    path = tmp_path / "gripper.xml"
+    path.write_text(USER_HAND.replace('<position joint="left_j"', '<position name="oppose" joint="left_j"'))
+    (tmp_path / "gripper.toml").write_text('palm_site = "palm_centre"\nfingertip_sites = ["left_tip", "right_tip"]\n'
+                                           'digit_bases = ["left", "right"]\nopposition_actuator = "oppose"\n')
+    hand = load_robot(path)
+    assert hand.digit_bases == ("left", "right") and hand.opposition_actuator == "oppose"
+    geometry = hand_geometry(hand)  # the digits' bases are the finger bodies' origins, 1 cm above the palm site
+    np.testing.assert_allclose(geometry.bases, [[-0.03, 0.0, 0.0], [0.03, 0.0, 0.0]], atol=1e-12)
+    np.testing.assert_allclose(geometry.lengths, [0.058, 0.058], atol=1e-12)
+    with pytest.raises(ModelError, match="names no digit_bases"):
+        hand_geometry(load_robot("barrett"))
+
+
 def test_user_hand_without_sidecar_gets_defaults(tmp_path):
     path = tmp_path / "gripper.xml"
     path.write_text(USER_HAND)
@@ -62,6 +78,10 @@ SIDECAR_ERRORS = [
     ('posture_actuators = ["spreed"]\n', NotFoundError, "unknown actuator 'spreed'"),
     ('clutch_couplings = ["nothing"]\n', NotFoundError, "unknown equality 'nothing'"),
     ('backdrivable = "no"\n', ModelError, "backdrivable must be true or false"),
+    ('digit_bases = ["left", "elbow"]\n', NotFoundError, "unknown body 'elbow'"),
+    ('fingertip_sites = ["left_tip", "right_tip"]\ndigit_bases = ["left"]\n', ModelError,
+     "digit_bases must name one body per fingertip site \\(2\\); got 1"),
+    ('opposition_actuator = "thumb"\n', NotFoundError, "unknown actuator 'thumb'"),
 ]
 
 
@@ -81,7 +101,7 @@ def test_a_builtin_hand_loaded_by_its_file_keeps_its_traits():
 
     by_name, by_path = load_robot("barrett"), load_robot(MODELS_DIR / "barrett.xml")
     assert by_name.name != by_path.name  # nothing can be looked up by the name
-    for trait in ("posture_actuators", "backdrivable", "clutch_couplings"):
+    for trait in ("posture_actuators", "backdrivable", "clutch_couplings", "digit_bases", "opposition_actuator"):
         assert getattr(by_path, trait) == getattr(by_name, trait), trait
     assert by_path.posture_actuators == ("spread",) and not by_path.backdrivable
     ball = parse_spec("sphere:diameter=0.06")

@@ -23,8 +23,8 @@ from synergrasp.errors import FileFormatError
 from synergrasp.io.demonstration import read_hand_recording
 from synergrasp.io.robot_grasps import RobotGrasps
 from synergrasp.mapping.arm import ArmMapping, arm_geometry, human_motion, instrumented_arm, map_arm
-from synergrasp.mapping.hand import (HUMAN_DIGIT_BASES, R_SVHPALM_HUMANPALM, SVH_DIGIT_BASES, digit_reach, fingertip_clik,
-                                     hand_geometry, scale_fingertips, synergy_clik)
+from synergrasp.mapping.hand import (R_SVHPALM_HUMANPALM, digit_reach, fingertip_clik, hand_geometry, scale_fingertips,
+                                     synergy_clik)
 from synergrasp.mapping.placement import place_grasps
 from synergrasp.spatial import axis_angle_matrix, matrix_to_quat, quat_to_matrix
 from synergrasp.progress import ProgressCallback
@@ -90,14 +90,14 @@ def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str
     if robot_arm.nj != 7:
         raise FileFormatError(f"arm {arm!r} has {robot_arm.nj} joints; the mapping needs a 7-joint arm")
     n = len(recording)
-    robot_geometry = hand_geometry(robot_hand, SVH_DIGIT_BASES)
+    robot_geometry = hand_geometry(robot_hand)
     # hand: human fingertips into the human palm frame, scaled, solved on the robot
     R_palm = quat_to_matrix(recording.palm_quaternion)
     tips_palm = np.einsum("bji,bkj->bki", R_palm, recording.fingertips - recording.palm_position[:, None])
     targets = np.empty((n, 5, 3))
     for hl in np.unique(recording.hand_length):
         rows = recording.hand_length == hl
-        human = hand_geometry(human_hand_model(float(hl)), HUMAN_DIGIT_BASES)
+        human = hand_geometry(human_hand_model(float(hl)))
         targets[rows] = scale_fingertips(tips_palm[rows], human, robot_geometry, R_SVHPALM_HUMANPALM)
     reach_distance, _ = digit_reach(robot_hand, targets)
     motors_fit = fingertip_clik(robot_hand, targets)

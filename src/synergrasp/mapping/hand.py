@@ -12,17 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from synergrasp.errors import ModelError
 from synergrasp.ik.clik import ClikSettings, solve_clik
 from synergrasp.ik.tasks import JointMap, positions_residual
 from synergrasp.robots import RobotModel, body_poses, site_jacobians, site_poses
 from synergrasp.synergy import SynergyBasis
-
-HUMAN_DIGIT_BASES = ("thumb_metacarpal", "index_proximal", "middle_proximal", "ring_proximal", "little_proximal")
-"""Bodies of the human hand whose origins are the digit bases, fingertip order thumb .. little."""
-
-SVH_DIGIT_BASES = ("thumb_proximal", "index_knuckle", "middle_proximal", "ring_knuckle", "little_knuckle")
-"""The SVH's digit base bodies, same order. The thumb's is its flexion joint (the counterpart of the human CMC: the
-first joint before the three thumb bones); it lies on the opposition axis, so it is fixed in the palm."""
 
 REACH_TOLERANCE = 0.005
 """[m] a fingertip target is *reachable* when it lies within this of its digit's workspace (the tracker noise of a
@@ -50,12 +44,15 @@ class HandGeometry:
     palm_rotation: np.ndarray
 
 
-def hand_geometry(model: RobotModel, base_bodies: tuple[str, ...]) -> HandGeometry:
-    """Digit bases and lengths of ``model`` (fingertip sites in ``model.fingertip_sites`` order)."""
+def hand_geometry(model: RobotModel) -> HandGeometry:
+    """Digit bases and lengths of ``model`` (its sidecar's ``digit_bases``, in ``model.fingertip_sites`` order)."""
+    if not model.digit_bases:
+        raise ModelError(f"{model.name}: the fingertip mapping needs the digit base bodies; its sidecar names no "
+                         "digit_bases")
     q0 = np.clip(np.zeros(model.nj), model.joint_lower, model.joint_upper)
     palm = site_poses(model, q0, [model.palm_site])
     p_palm, R_palm = palm.position[0], palm.rotation[0]
-    bases = body_poses(model, q0, list(base_bodies)).position
+    bases = body_poses(model, q0, list(model.digit_bases)).position
     tips = site_poses(model, q0, model.fingertip_sites).position
     to_palm = lambda p: (p - p_palm) @ R_palm  # noqa: E731  (rows: R_palm^T (p - p_palm))
     return HandGeometry(to_palm(bases), np.linalg.norm(tips - bases, axis=1), p_palm, R_palm)

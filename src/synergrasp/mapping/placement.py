@@ -52,7 +52,6 @@ DEFAULT_RADIAL_SHIFTS = (0.0, 0.02)
 """[m] moves of the palm toward its ulnar side tried for each grasp (the object toward the thumb)."""
 DEFAULT_OPPOSITIONS = (0.0, 0.5, 1.0)
 """Thumb opposition values tried, as fractions of its range (the one nearest the CLIK value first)."""
-THUMB_OPPOSITION = "thumb_opposition"
 BACK_OFF_SPACING = 0.006
 """[m] surface sample spacing of the back-off (the approach that follows closes what it leaves)."""
 
@@ -109,7 +108,8 @@ def place_grasp(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rot
     obj, cached = _object_and_grid(spec)
     problem = GraspProblem(hand, cached)
     posture = [hand.actuated_names.index(n) for n in _posture_names(hand)]
-    thumb = hand.actuated_names.index(THUMB_OPPOSITION) if THUMB_OPPOSITION in hand.actuated_names else None
+    thumb = (None if hand.opposition_actuator is None
+             else int(hand.actuator_coordinates[hand.actuator_names.index(hand.opposition_actuator)]))
     start = open_hand(hand).copy()
     start[posture] = actuated[posture]
     mapped = float(actuated[thumb]) if thumb is not None else 0.0

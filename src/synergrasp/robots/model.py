@@ -19,6 +19,11 @@ Sidecar keys (all optional for a user hand)::
     contact_sites = ["f1_tip", ...]   # contact candidates (fingertips, phalanx pads, palm)
     flange_site = "flange"            # arms: where a hand mounts
     max_velocity = [...]              # arms: joint speed limits [rad/s], MJCF has no field for them
+    posture_actuators = ["spread"]    # hands: actuators held at the grasp's value while the others close
+    backdrivable = true               # hands: false locks the joints once closed (worm gears)
+    clutch_couplings = ["f1_clutch"]  # hands: joint equalities a clutch releases (the Barrett TorqueSwitch)
+    digit_bases = ["thumb_base", ...] # hands: the body at the base of each fingertip's digit (fingertip mapping)
+    opposition_actuator = "thumb_opp" # hands: the actuator that opposes the thumb (the placement tries values)
 """
 
 from __future__ import annotations
@@ -49,6 +54,8 @@ _SIDECAR_KEYS = {
     "posture_actuators",
     "backdrivable",
     "clutch_couplings",
+    "digit_bases",
+    "opposition_actuator",
 }
 
 
@@ -118,6 +125,9 @@ class RobotModel:
             gears): the physics locks the joints after the closing.
         clutch_couplings: joint equalities (distal follows proximal) that a clutch releases when the proximal link
             is blocked (the Barrett TorqueSwitch); () for none.
+        digit_bases: hands: the body at the base of each digit, in ``fingertip_sites`` order (the fingertip mapping
+            scales each digit about its base); () when the sidecar names none.
+        opposition_actuator: hands: the actuator that turns the thumb into opposition, or None.
     """
 
     name: str
@@ -143,6 +153,8 @@ class RobotModel:
     posture_actuators: tuple[str, ...] = ()
     backdrivable: bool = True
     clutch_couplings: tuple[str, ...] = ()
+    digit_bases: tuple[str, ...] = ()
+    opposition_actuator: str | None = None
 
     @property
     def nj(self) -> int:
@@ -415,6 +427,15 @@ def compile_model(
     contact_default = tree.site_names if kind != "arm" else ()
     posture = _names_of(meta, "posture_actuators", m, mujoco.mjtObj.mjOBJ_ACTUATOR, "actuator", m.nu)
     clutches = _names_of(meta, "clutch_couplings", m, mujoco.mjtObj.mjOBJ_EQUALITY, "equality", m.neq)
+    opposition = _names_of(meta, "opposition_actuator", m, mujoco.mjtObj.mjOBJ_ACTUATOR, "actuator", m.nu)
+    digit_bases = tuple(str(b) for b in meta.get("digit_bases", ()))
+    for body in digit_bases:
+        if body not in tree.body_names:
+            raise NotFoundError("body", body, tree.body_names)
+    fingertips = sites("fingertip_sites", ())
+    if digit_bases and len(digit_bases) != len(fingertips):
+        raise ModelError(f"{name}: sidecar digit_bases must name one body per fingertip site ({len(fingertips)}); "
+                         f"got {len(digit_bases)}")
     backdrivable = meta.get("backdrivable", True)
     if not isinstance(backdrivable, bool):
         raise ModelError(f"{name}: sidecar backdrivable must be true or false; got {backdrivable!r}")
@@ -433,7 +454,7 @@ def compile_model(
         actuator_names=tuple(_name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in range(m.nu)),
         palm_site=site("palm_site"),
         approach_axis=approach,
-        fingertip_sites=sites("fingertip_sites", ()),
+        fingertip_sites=fingertips,
         contact_sites=sites("contact_sites", contact_default),
         flange_site=site("flange_site"),
         max_velocity=max_velocity,
@@ -442,12 +463,16 @@ def compile_model(
         posture_actuators=posture,
         backdrivable=backdrivable,
         clutch_couplings=clutches,
+        digit_bases=digit_bases,
+        opposition_actuator=opposition[0] if opposition else None,
     )
 
 
 def _names_of(meta: dict, key: str, m: mujoco.MjModel, kind: mujoco.mjtObj, label: str, count: int) -> tuple[str, ...]:
-    """The sidecar's list ``key`` of MJCF element names of ``kind``, each checked to exist (NotFoundError)."""
-    names = tuple(str(n) for n in meta.get(key, ()))
+    """The sidecar's name or list of names ``key`` of MJCF elements of ``kind``, each checked to exist
+    (NotFoundError)."""
+    value = meta.get(key, ())
+    names = (str(value),) if isinstance(value, str) else tuple(str(n) for n in value)
     for n in names:
         if mujoco.mj_name2id(m, kind, n) < 0:
             raise NotFoundError(label, n, [_name(m, kind, i) for i in range(count)])
