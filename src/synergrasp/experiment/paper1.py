@@ -125,7 +125,7 @@ def _run_one(shared: tuple[GraspNetworks, ReachOptions], spec: str, grasp_type: 
 
 def run_experiment(networks: GraspNetworks, grasps: Sequence[tuple[str, str]] = PAPER1_GRASPS, *,
                    database_specs: Sequence[str] | None = None, options: ReachOptions | None = None,
-                   progress: ProgressCallback | None = None, workers: int | None = 1,
+                   progress: ProgressCallback | None = None, workers: int | None = None,
                    renders: Mapping[int, str | Path] | None = None) -> ExperimentResult:
     """Run every (spec, grasp type) of ``grasps`` with and without correction.
 

@@ -81,7 +81,7 @@ def _map_arms(directory: Path, recording: HandRecording, robot_hand: RobotModel,
 
 
 def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str = "kuka_lwr4", *,
-                       workers: int | None = 1, progress: ProgressCallback | None = None) -> RobotGrasps:
+                       workers: int | None = None, progress: ProgressCallback | None = None) -> RobotGrasps:
     """Map every demonstration of ``directory`` onto ``hand`` (SVH) and ``arm`` (7-joint LWR-like arm); ``workers``
     processes place the grasps on their objects (None: all cores), ``progress(done, total)`` after each placement."""
     directory = Path(directory)
