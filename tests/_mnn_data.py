@@ -10,8 +10,8 @@ import numpy as np
 
 from synergrasp.demonstration.synthetic import demonstration_plan
 from synergrasp.io.robot_grasps import RobotGrasps
-from synergrasp.spatial import quat_normalize
 from synergrasp.robots import load_robot
+from synergrasp.spatial import quat_normalize
 from synergrasp.synergy import SynergyBasis
 from synergrasp.synergy.arm import CartesianSynergies
 

@@ -18,9 +18,9 @@ from synergrasp.demonstration.mvnx import MvnxRecording, read_mvnx, write_mvnx
 from synergrasp.mapping.arm import (SAMPLES, START_FRACTION, ArmGeometry, ArmMapping, HumanArmMotion,
                                     arm_geometry, corresponding_posture, human_motion, instrumented_arm, map_arm,
                                     swivel_angle)
-from synergrasp.spatial import axis_angle_matrix, matrix_to_quat, rotation_about_z
 from synergrasp.robots import RobotModel, load_robot, site_poses
 from synergrasp.robots.human_hand import DEFAULT_HAND_LENGTH
+from synergrasp.spatial import axis_angle_matrix, matrix_to_quat, rotation_about_z
 
 FRAMES = 61
 FRAME_RATE = 60.0  # [Hz]

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from synergrasp.ik.clik import ClikSettings, damped_pseudo_inverse, solve_clik
-from synergrasp.spatial import matrix_to_quat, quat_to_matrix, quaternion_error
 from synergrasp.ik.tasks import JointMap, pose_residual, positions_residual
 from synergrasp.robots import compile_model, load_robot, site_poses
+from synergrasp.spatial import matrix_to_quat, quat_to_matrix, quaternion_error
 
 ORIENTATION_CHAIN = """<mujoco><compiler angle="radian"/><worldbody><body name="b">
   <joint name="j1" axis="0 0 1"/><geom size="0.01" mass="1"/>

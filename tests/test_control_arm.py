@@ -5,9 +5,11 @@ import numpy as np
 import pytest
 
 from synergrasp.control import ArmControlSettings, ArmController, JointLimits, PoseTrajectory, SiteKinematics
+from synergrasp.control.arm import _quaternion_error
 from synergrasp.errors import InvalidParameterError, NotFoundError
 from synergrasp.experiment import ARM_JOINTS, HOME, ReachOptions, ReachSimulation, table_scene
-from synergrasp.control.arm import _quaternion_error
+from synergrasp.objects import parse_spec
+from synergrasp.robots import load_robot, site_jacobians, site_poses
 from synergrasp.spatial import (
     axis_angle_matrix,
     matrix_to_quat,
@@ -15,8 +17,6 @@ from synergrasp.spatial import (
     quat_to_matrix,
     quaternion_error,
 )
-from synergrasp.objects import parse_spec
-from synergrasp.robots import load_robot, site_jacobians, site_poses
 
 
 @pytest.fixture(scope="module")

@@ -10,9 +10,9 @@ from synergrasp.io.demonstration import read_hand_recording
 from synergrasp.io.robot_grasps import read_robot_grasps, write_robot_grasps
 from synergrasp.mapping.demonstrations import map_demonstrations
 from synergrasp.mapping.hand import R_SVHPALM_HUMANPALM
+from synergrasp.robots.human_hand import DEFAULT_HAND_LENGTH
 from synergrasp.spatial import (matrix_to_quat, quat_mean, quat_multiply, quat_normalize, quat_to_matrix,
                                           rotation_angle)
-from synergrasp.robots.human_hand import DEFAULT_HAND_LENGTH
 from synergrasp.synergy.arm import CartesianSynergies
 
 

@@ -9,8 +9,8 @@ from _mnn_data import synthetic_robot_grasps
 
 from synergrasp.ensemble import (evaluate_grasp_networks, grasp_features, grasp_type_bit, held_out_objects,
                                  predict_grasp, spec_features, train_grasp_networks)
-from synergrasp.errors import FileFormatError, NotFoundError
 from synergrasp.ensemble.files import read_mnn, write_mnn
+from synergrasp.errors import FileFormatError, NotFoundError
 from synergrasp.robots import load_robot
 
 

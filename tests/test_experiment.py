@@ -13,9 +13,9 @@ from synergrasp.experiment import (HOME, PAPER1_GRASPS, PlanSettings, ReachOptio
                                    rest_height, run_experiment, run_reach, seen_in_training, table_scene,
                                    training_objects)
 from synergrasp.experiment.reach import approach_posture
-from synergrasp.spatial import axis_angle_matrix, matrix_to_quat
 from synergrasp.objects import parse_spec
 from synergrasp.robots import load_robot
+from synergrasp.spatial import axis_angle_matrix, matrix_to_quat
 
 from _mnn_data import synthetic_robot_grasps
 

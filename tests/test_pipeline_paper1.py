@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from synergrasp.ensemble import evaluate_grasp_networks
-from synergrasp.experiment import ReachOptions, run_experiment, training_objects
 from synergrasp.ensemble.files import read_mnn, write_mnn
+from synergrasp.experiment import ReachOptions, run_experiment, training_objects
 from synergrasp.io.robot_grasps import read_robot_grasps
 from synergrasp.pipeline import Paper1Settings, run_demo
 from synergrasp.progress import Console

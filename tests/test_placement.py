@@ -12,10 +12,10 @@ import pytest
 from synergrasp.io.robot_grasps import RobotGrasps
 from synergrasp.mapping.demonstrations import canonical_azimuth
 from synergrasp.mapping.placement import DEFAULT_RADIAL_SHIFTS, DEFAULT_SHIFTS, place_grasp
-from synergrasp.spatial import rotation_about_z
 from synergrasp.objects import parse_spec
 from synergrasp.robots import load_robot, site_poses
 from synergrasp.sim.validate import GraspTester
+from synergrasp.spatial import rotation_about_z
 
 CYLINDER = "cylinder:diameter=0.05,height=0.2"
 # SVH palm axes (x distal, y ulnar, z palmar) of a side grasp of an upright cylinder, thumb up: approach +y (world),

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from synergrasp.errors import FileFormatError, InvalidParameterError, NotFoundError
 from synergrasp.atomic import atomic_open
+from synergrasp.errors import FileFormatError, InvalidParameterError, NotFoundError
 
 MVNX_NAMESPACE = "http://www.xsens.com/mvn/mvnx"
 MVNX_VERSION = "4"

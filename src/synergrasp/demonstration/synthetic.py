@@ -25,14 +25,14 @@ import numpy as np
 from synergrasp._validation import check_int
 from synergrasp.demonstration.human_arm import ELBOW_JOINT, human_arm_model, human_hand_model, palm_in_hand
 from synergrasp.demonstration.mvnx import MvnxRecording, write_mvnx
-from synergrasp.io.recording import FINGERTIP_NAMES, HandRecording
-from synergrasp.io.demonstration import write_hand_recording
 from synergrasp.ik.clik import ClikSettings, solve_clik
-from synergrasp.spatial import axis_angle_matrix, matrix_log, matrix_to_quat, rotation_about_z
 from synergrasp.ik.tasks import JointMap, pose_residual
+from synergrasp.io.demonstration import write_hand_recording
+from synergrasp.io.recording import FINGERTIP_NAMES, HandRecording
 from synergrasp.objects import FAMILIES, PAPER1_FAMILIES, parse_spec
 from synergrasp.robots import body_poses, site_poses
 from synergrasp.robots.human_hand import DEFAULT_HAND_LENGTH
+from synergrasp.spatial import axis_angle_matrix, matrix_log, matrix_to_quat, rotation_about_z
 
 HAND_LENGTH_MEAN, HAND_LENGTH_SPREAD = DEFAULT_HAND_LENGTH, 0.012  # [m] subjects' hand lengths (proxy)
 FINGERTIP_NOISE = 0.003  # [m] standard deviation per axis of the RGB-D fingertip tracker (a few mm)

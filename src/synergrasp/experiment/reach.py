@@ -32,10 +32,10 @@ from synergrasp.ensemble.grasp_networks import GraspNetworks, GraspPrediction, p
 from synergrasp.errors import InvalidParameterError, NotFoundError
 from synergrasp.experiment.planner import PlanSettings, lift_trajectory, plan_grasp
 from synergrasp.experiment.scene import ARM_JOINTS, TableScene, table_scene
-from synergrasp.spatial import rotation_angle
 from synergrasp.objects import parse_spec
 from synergrasp.robots import load_robot
 from synergrasp.robots.model import RobotModel
+from synergrasp.spatial import rotation_angle
 
 ROBOT = "kuka_lwr4_svh"
 HOME = (0.0, -0.5, 0.0, 1.4, 0.0, -0.9, 0.0)
@@ -68,7 +68,8 @@ class ReachOptions:
             (a finger brushing the object does not).
         posture: the motors that hold the planned grasp's value from the start; None: the robot sidecar's posture
             actuators (the SVH's thumb opposition and finger spread, as in the physics execution of
-            :mod:`synergrasp.sim.execute`); the others start open (at their lower limits) and close. An opposed thumb stands in front of the object, not inside it.
+            :mod:`synergrasp.sim.execute`); the others start open (at their lower limits) and close. An opposed
+            thumb stands in front of the object, not inside it.
         preshape: overrides of the start posture: (motor name, fraction of its range from its lower limit) pairs.
     """
 

@@ -20,11 +20,11 @@ import numpy as np
 
 from synergrasp._validation import as_batch, check_positive
 from synergrasp.errors import ModelError
-from synergrasp.spatial import matrix_to_quat
 from synergrasp.objects.base import GraspObject
 from synergrasp.robots.model import RobotModel, body_descends_from
 from synergrasp.sim.scene import (DEFAULT_CONDIM, DEFAULT_DENSITY, DEFAULT_FRICTION, DEFAULT_TIMESTEP, OBJECT_BODY,
                                   add_object, contacts_between, hand_spec, set_grasp_physics)
+from synergrasp.spatial import matrix_to_quat
 
 OBJECT_RGBA = (0.2, 0.45, 0.85, 1.0)
 """The object's colour in the table scene: blue, apart from the orange arm and the brown table in renders."""

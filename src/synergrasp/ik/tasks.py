@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from synergrasp.ik.clik import Residual
-from synergrasp.spatial import matrix_to_quat, quaternion_error
 from synergrasp.robots import RobotModel, site_poses_and_jacobians
+from synergrasp.spatial import matrix_to_quat, quaternion_error
 
 
 @dataclass(frozen=True)

@@ -5,8 +5,8 @@
 * :func:`atomic_path` / :func:`atomic_open`: write any file atomically (temporary file, fsync, rename).
 """
 
-from synergrasp.grasp.record import GraspSet, concatenate_grasps, empty_grasp_set
 from synergrasp.atomic import atomic_open, atomic_path
+from synergrasp.grasp.record import GraspSet, concatenate_grasps, empty_grasp_set
 from synergrasp.io.grasps import GRASPS_FORMAT, GRASPS_VERSION, GraspWriter, read_grasps, write_grasps
 from synergrasp.io.model import MODEL_FORMAT, MODEL_VERSION, GMMArrays, ModelData, PCAArrays, read_model, write_model
 

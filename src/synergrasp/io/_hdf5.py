@@ -11,8 +11,8 @@ from typing import Any
 import h5py
 import numpy as np
 
-from synergrasp.errors import FileFormatError, InvalidParameterError
 from synergrasp.atomic import atomic_path
+from synergrasp.errors import FileFormatError, InvalidParameterError
 
 FORMAT_ATTR = "format"
 VERSION_ATTR = "version"

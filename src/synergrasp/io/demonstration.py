@@ -11,9 +11,9 @@ from dataclasses import fields
 
 import numpy as np
 
-from synergrasp.io.recording import FINGERTIP_NAMES, HandRecording
 from synergrasp.errors import InvalidParameterError
 from synergrasp.io._hdf5 import file_error, open_for_reading, open_for_writing, read_array, read_strings, write_strings
+from synergrasp.io.recording import FINGERTIP_NAMES, HandRecording
 
 HAND_RECORDING_FORMAT = "synergrasp.hand_demonstrations"
 HAND_RECORDING_VERSION = 1

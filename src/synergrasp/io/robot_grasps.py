@@ -14,6 +14,7 @@ import numpy as np
 from synergrasp.io._hdf5 import (file_error, open_for_reading, open_for_writing, read_array, read_attrs, read_strings,
                                  write_strings)
 
+
 @dataclass(frozen=True)
 class RobotGrasps:
     """The robot grasp database: ``columns`` (name -> (N, ...) array or tuple of str) and ``attrs``."""

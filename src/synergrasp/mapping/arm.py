@@ -36,9 +36,9 @@ import numpy as np
 from synergrasp.demonstration.human_arm import palm_in_hand
 from synergrasp.demonstration.mvnx import MvnxRecording
 from synergrasp.ik.clik import ClikSettings, solve_clik
-from synergrasp.spatial import matrix_to_quat, quat_to_matrix, rotation_about_z, rotation_angle
 from synergrasp.ik.tasks import JointMap, pose_residual
 from synergrasp.robots import RobotModel, compile_model, site_poses
+from synergrasp.spatial import matrix_to_quat, quat_to_matrix, rotation_about_z, rotation_angle
 
 ALPHA = np.pi  # [rad] eq. (1): rotation about z aligning the MVN global frame with the robot base frame
 SAMPLES = 24  # resampled instants of each reach that the CLIK tracks

@@ -18,17 +18,17 @@ import numpy as np
 
 from synergrasp.demonstration.human_arm import human_hand_model
 from synergrasp.demonstration.mvnx import read_mvnx
-from synergrasp.io.recording import HandRecording
 from synergrasp.errors import FileFormatError
 from synergrasp.io.demonstration import read_hand_recording
+from synergrasp.io.recording import HandRecording
 from synergrasp.io.robot_grasps import RobotGrasps
 from synergrasp.mapping.arm import ArmMapping, arm_geometry, human_motion, instrumented_arm, map_arm
 from synergrasp.mapping.hand import (R_SVHPALM_HUMANPALM, digit_reach, fingertip_clik, hand_geometry, scale_fingertips,
                                      synergy_clik)
 from synergrasp.mapping.placement import place_grasps
-from synergrasp.spatial import axis_angle_matrix, matrix_to_quat, quat_to_matrix
 from synergrasp.progress import ProgressCallback
 from synergrasp.robots import RobotModel, load_robot, site_poses
+from synergrasp.spatial import axis_angle_matrix, matrix_to_quat, quat_to_matrix
 from synergrasp.synergy import SynergyBasis
 from synergrasp.synergy.arm import CartesianSynergies
 

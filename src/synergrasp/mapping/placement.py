@@ -107,9 +107,8 @@ def place_grasp(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rot
     """
     obj, cached = _object_and_grid(spec)
     problem = GraspProblem(hand, cached)
-    posture = [hand.actuated_names.index(n) for n in _posture_names(hand)]
-    thumb = (None if hand.opposition_actuator is None
-             else int(hand.actuator_coordinates[hand.actuator_names.index(hand.opposition_actuator)]))
+    posture = [hand.actuator_coordinate(a) for a in hand.posture_actuators]
+    thumb = None if hand.opposition_actuator is None else hand.actuator_coordinate(hand.opposition_actuator)
     start = open_hand(hand).copy()
     start[posture] = actuated[posture]
     mapped = float(actuated[thumb]) if thumb is not None else 0.0
@@ -168,13 +167,6 @@ def _object_and_grid(spec: str) -> tuple[GraspObject, GridSignedDistance]:
     (demonstrations repeat objects, and the group pass places grasps again)."""
     obj = parse_spec(spec)
     return obj, GridSignedDistance.build(obj)
-
-
-def _posture_names(hand: RobotModel) -> tuple[str, ...]:
-    """The posture (non-closing) motors' joint names of ``hand`` (the physics execution's, by actuator name)."""
-    m = hand.mj_model
-    names = hand.posture_actuators
-    return tuple(m.joint(int(m.actuator_trnid[m.actuator(n).id, 0])).name for n in names)
 
 
 def _place_row(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rotation: np.ndarray,

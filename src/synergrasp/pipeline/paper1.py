@@ -16,15 +16,15 @@ from pathlib import Path
 
 import numpy as np
 
+from synergrasp.atomic import atomic_open
 from synergrasp.demonstration.synthetic import demonstration_plan, synthesize_demonstrations
 from synergrasp.ensemble import PAPER_RATIO, GraspNetworks, NetworkEvaluation, evaluate_grasp_networks
+from synergrasp.ensemble.files import read_mnn, write_mnn
 from synergrasp.ensemble.grasp_networks import HELD_OUT_FRACTION, train_grasp_networks
 from synergrasp.errors import FileFormatError
 from synergrasp.experiment.paper1 import PAPER1_GRASPS, ExperimentGrasp, ExperimentResult, run_experiment
 from synergrasp.experiment.reach import ReachOptions, reach_scene, run_reach
-from synergrasp.atomic import atomic_open
 from synergrasp.io.demonstration import read_hand_recording
-from synergrasp.ensemble.files import read_mnn, write_mnn
 from synergrasp.io.robot_grasps import RobotGrasps, read_robot_grasps, write_robot_grasps
 from synergrasp.mapping.demonstrations import HAND_FILE, map_demonstrations
 from synergrasp.pipeline.foundation import draw_once

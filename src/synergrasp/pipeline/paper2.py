@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from synergrasp.errors import FileFormatError
 from synergrasp.generate import generate_grasps
 from synergrasp.generate.engine import DEFAULT_RESTARTS
 from synergrasp.grasp.contacts import Tolerances
@@ -31,12 +32,11 @@ from synergrasp.graspable.service import (
     synthesis_table,
     synthesize_grasps,
 )
-from synergrasp.errors import FileFormatError
 from synergrasp.io import GraspWriter, read_grasps, read_model, write_grasps, write_model
 from synergrasp.objects import get_object
 from synergrasp.pipeline.foundation import draw_once
-from synergrasp.report import figures as fig
 from synergrasp.progress import Console
+from synergrasp.report import figures as fig
 from synergrasp.report.html import Section, Table
 from synergrasp.robots import load_robot
 from synergrasp.sim.render import render_grasp_grid
@@ -174,16 +174,17 @@ def _physics(out: Path, grasps: GraspSet, synth: GraspSet, gmr_synth: GraspSet, 
         physics = replace(grasps.select(chosen), success=None)
     files = {"synth": (out / "synth.h5", synth), "gmr_synth": (out / "gmr_synth.h5", gmr_synth),
              "generated": (physics_path, physics)}
-    pending = {name: grasps for name, (path, grasps) in files.items() if grasps.success is None or not path.exists()}
+    pending = {name: rows for name, (path, rows) in files.items() if rows.success is None or not path.exists()}
     tested = {**pending, "synthesized_preshapes": _preshapes(synth), "gmr_preshapes": _preshapes(gmr_synth)}
-    log(f"validate: {sum(map(len, tested.values()))} grasps in MuJoCo (close, then gravity in 6 directions): "
+    total = sum(map(len, tested.values()))
+    log(f"validate: {total} grasps in MuJoCo (close, then gravity in 6 directions): "
         + ", ".join(f"{len(g)} {name.replace('_', ' ')}" for name, g in tested.items()))
-    with log.progress("grasps", sum(map(len, tested.values()))) as bar:
+    with log.progress("grasps", total) as bar:
         results = validate_grasp_sets(list(tested.values()), hand, obj, workers=s.workers, progress=bar)
     validated = {name: result[0] for name, result in zip(tested, results)}
     for name in pending:
         write_grasps(files[name][0], validated[name])
-    kept = {name: validated.get(name, grasps) for name, (_, grasps) in files.items()}
+    kept = {name: validated.get(name, rows) for name, (_, rows) in files.items()}
     raw = {name: _rate(validated[name]) for name in ("synthesized_preshapes", "gmr_preshapes")}
     return kept["synth"], kept["gmr_synth"], kept["generated"], raw
 

@@ -7,8 +7,8 @@ from pathlib import Path
 
 from synergrasp import __version__
 from synergrasp._validation import check_choice
-from synergrasp.environment import run_environment
 from synergrasp.atomic import atomic_open
+from synergrasp.environment import run_environment
 from synergrasp.pipeline.foundation import robots_section
 from synergrasp.pipeline.paper1 import Paper1Settings, run_paper1
 from synergrasp.pipeline.paper2 import Paper2Settings, run_paper2

@@ -15,11 +15,11 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from synergrasp.atomic import atomic_path
 from synergrasp.errors import InvalidParameterError
 from synergrasp.grasp.record import GraspSet
 from synergrasp.graspable.service import AXES, INIT_JOINTS_COLUMN, PositionProjection
 from synergrasp.graspable.space import GraspableSpace
-from synergrasp.atomic import atomic_path
 from synergrasp.sim.render import render_grasp
 from synergrasp.synergy import SynergyBasis
 

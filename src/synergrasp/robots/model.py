@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import mujoco
@@ -181,12 +182,20 @@ class RobotModel:
         """(na,) upper limits of the actuated coordinates."""
         return self.joint_upper[self.actuated_joints]
 
-    @property
+    @cached_property
     def actuator_coordinates(self) -> np.ndarray:
         """(nu,) int: the index into the actuated coordinates of the joint each actuator drives (actuator order)."""
         m = self.mj_model
         names = [m.joint(int(m.actuator_trnid[a, 0])).name for a in range(m.nu)]
-        return np.array([self.actuated_names.index(n) for n in names], dtype=np.int64)
+        coordinates = np.array([self.actuated_names.index(n) for n in names], dtype=np.int64)
+        coordinates.setflags(write=False)
+        return coordinates
+
+    def actuator_coordinate(self, actuator: str) -> int:
+        """The index into the actuated coordinates of the joint that actuator ``actuator`` (its name) drives."""
+        if actuator not in self.actuator_names:
+            raise NotFoundError("actuator", actuator, self.actuator_names)
+        return int(self.actuator_coordinates[self.actuator_names.index(actuator)])
 
     def joint_index(self, name: str) -> int:
         """Index of joint ``name`` in ``joint_names``."""

@@ -41,6 +41,7 @@ from synergrasp._validation import check_int, check_positive
 from synergrasp.robots.kinematics import site_poses
 from synergrasp.sim.scene import PhysicsScene
 
+
 @dataclass(frozen=True)
 class ExecutionOptions:
     """How a grasp is executed (see the module docstring).

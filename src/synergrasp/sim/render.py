@@ -7,8 +7,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from synergrasp.errors import SynergraspError
 from synergrasp.atomic import atomic_path
+from synergrasp.errors import SynergraspError
 from synergrasp.objects.base import GraspObject
 from synergrasp.robots.model import RobotModel
 from synergrasp.sim.scene import Scene, build_scene

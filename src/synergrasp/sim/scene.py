@@ -218,7 +218,6 @@ JOINT_LOCK_PREFIX = "lock_"
 """Prefix of the inactive joint equalities (joint = constant) that lock each hand joint in a physics scene."""
 
 
-
 @dataclass(frozen=True)
 class TorqueSwitch:
     """One finger's clutch in a physics scene: a coupling equality that can be released.
