@@ -15,10 +15,11 @@ import numpy as np
 from scipy.optimize import minimize
 
 from synergrasp.generate import GraspProblem, Trials, approach, generate_grasps, make_trials
-from synergrasp.generate.problem import exp_so3, initial_witness, linearize, linearize_distances
+from synergrasp.generate.problem import initial_witness, linearize, linearize_distances
 from synergrasp.grasp.contacts import evaluate_grasps
 from synergrasp.objects import get_object
 from synergrasp.robots import load_robot
+from synergrasp.spatial import matrix_exp
 
 
 def slsqp_baseline(hand, obj, trials, iterations: int) -> tuple[np.ndarray, float]:
@@ -50,7 +51,7 @@ def slsqp_baseline(hand, obj, trials, iterations: int) -> tuple[np.ndarray, floa
 
 
 def _exp(w):
-    return exp_so3(w[None])[0]
+    return matrix_exp(w[None])[0]
 
 
 def main() -> None:

@@ -15,7 +15,6 @@ import pytest
 
 from synergrasp.errors import InvalidParameterError
 from synergrasp.generate.closing import CONTACT_GAP, approach_direction
-from synergrasp.generate.problem import exp_so3
 from synergrasp.generate.refine import (
     BACK_OFF_ITERATIONS,
     DEFAULT_CLEARANCE,
@@ -31,6 +30,7 @@ from synergrasp.grasp.contacts import evaluate_grasps, hand_surface_points, poin
 from synergrasp.grasp.record import GraspSet
 from synergrasp.objects import get_object
 from synergrasp.robots import body_poses, load_robot
+from synergrasp.spatial import matrix_exp
 from model_checks import palm_height
 
 RADIUS = 0.04
@@ -178,7 +178,7 @@ def test_back_off_measures_few_samples_but_steps_as_if_it_measured_all(barrett):
     ball = get_object("sphere:diameter=0.16")
     rng = np.random.default_rng(3)
     count = 6
-    rotation = exp_so3(rng.normal(size=(count, 3)))
+    rotation = matrix_exp(rng.normal(size=(count, 3)))
     palm = rng.uniform(-0.03, 0.03, size=(count, 3))  # deep inside
     position = palm - rotation @ np.array([0.0, 0.0, PALM_HEIGHT])
     opened = np.tile(barrett.clip_actuated(np.array([0.5, 0.0, 0.0, 0.0])), (count, 1))

@@ -137,3 +137,23 @@ def matrix_log(R: np.ndarray) -> np.ndarray:
     angle = 2 * np.arctan2(norm, w)
     scale = np.where(norm > 1e-12, angle / np.maximum(norm, 1e-300), 2.0)
     return v * scale[..., None]
+
+
+def matrix_exp(omega: np.ndarray) -> np.ndarray:
+    """Rotation matrices exp([omega]x) (..., 3, 3) of rotation vectors omega (..., 3) [rad] (Rodrigues, with the
+    series of sin(t)/t and (1 - cos t)/t^2 below 1e-8 rad): the inverse of :func:`matrix_log`."""
+    omega = np.asarray(omega, dtype=np.float64)
+    angle = np.linalg.norm(omega, axis=-1)
+    small = angle < 1e-8
+    safe = np.where(small, 1.0, angle)
+    K = skew(omega)
+    a = np.where(small, 1.0 - angle**2 / 6.0, np.sin(angle) / safe)[..., None, None]
+    b = np.where(small, 0.5 - angle**2 / 24.0, (1.0 - np.cos(angle)) / safe**2)[..., None, None]
+    return np.eye(3) + a * K + b * (K @ K)
+
+
+def axis_angle_quat(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4) of turns by angles (...) [rad] about unit axes (..., 3)."""
+    axis = np.asarray(axis, dtype=np.float64)
+    half = np.asarray(angle, dtype=np.float64)[..., None] / 2
+    return np.concatenate([np.cos(half), np.sin(half) * axis], axis=-1)

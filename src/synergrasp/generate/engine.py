@@ -21,13 +21,14 @@ import numpy as np
 
 from synergrasp._validation import check_int, check_workers
 from synergrasp.generate.closing import approach, approach_direction, close
-from synergrasp.generate.problem import GraspProblem, Weights, exp_so3
+from synergrasp.generate.problem import GraspProblem, Weights
 from synergrasp.generate.sdf_grid import GridSignedDistance
 from synergrasp.generate.solver import DEFAULT_ITERATIONS, solve
 from synergrasp.generate.trials import DEFAULT_ORIENTATIONS, DEFAULT_POSITIONS, Trials, make_trials
 from synergrasp.grasp.contacts import GraspEvaluation, SignedDistanceObject, Tolerances, evaluate_grasps
 from synergrasp.grasp.record import GraspSet
 from synergrasp.robots.model import RobotModel, load_robot
+from synergrasp.spatial import matrix_exp
 
 CHUNK_SIZE = 160
 """Trials per work unit: large enough to vectorize well, small enough for a responsive progress bar."""
@@ -50,7 +51,7 @@ def _resolve_object(obj: object) -> tuple[SignedDistanceObject, str]:
 def _rotated_starts(hand: RobotModel, start: Trials, angle: float) -> Trials:
     """The starts rolled by ``angle`` [rad] about their approach lines (through the aim points)."""
     direction = approach_direction(hand, start.rotation)
-    turn = exp_so3(direction * angle)
+    turn = matrix_exp(direction * angle)
     position = start.aim + np.einsum("bij,bj->bi", turn, start.position - start.aim)
     return Trials(position, np.einsum("bij,bjk->bik", turn, start.rotation), start.actuated, start.aim)
 

@@ -41,6 +41,7 @@ from synergrasp.grasp.contacts import (
 )
 from synergrasp.robots.kinematics import body_poses, point_jacobians
 from synergrasp.robots.model import RobotModel
+from synergrasp.spatial import matrix_exp, skew
 from synergrasp.generate.trials import actuated_bounds
 
 POSE_DOF = 6
@@ -256,15 +257,6 @@ def _frames(hand: RobotModel, actuated: np.ndarray) -> _Frames:
     )
 
 
-def _skew(v: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) cross-product matrices of (..., 3) vectors."""
-    out = np.zeros((*v.shape, 3))
-    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
-    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
-    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
-    return out
-
-
 def _gather(array: np.ndarray, bodies: np.ndarray) -> np.ndarray:
     """Rows of a per-body array (B, nbody, ...) for bodies (K,) or (B, K): (B, K, ...)."""
     if bodies.ndim == 1:
@@ -275,7 +267,7 @@ def _gather(array: np.ndarray, bodies: np.ndarray) -> np.ndarray:
 def _point_jacobian_joints(frames: _Frames, points: np.ndarray, bodies: np.ndarray) -> np.ndarray:
     """(B, K, 3, na) root-frame Jacobians of points (B, K, 3) [m, root frame] fixed to ``bodies`` (K,) or (B, K)."""
     lever = points - _gather(frames.body_position, bodies)
-    return _gather(frames.origin_jacobian, bodies) - _skew(lever) @ _gather(frames.angular_jacobian, bodies)
+    return _gather(frames.origin_jacobian, bodies) - skew(lever) @ _gather(frames.angular_jacobian, bodies)
 
 
 def _pose_jacobian(R: np.ndarray, p_root: np.ndarray, J_root: np.ndarray, translate: bool) -> np.ndarray:
@@ -284,7 +276,7 @@ def _pose_jacobian(R: np.ndarray, p_root: np.ndarray, J_root: np.ndarray, transl
     out = np.zeros((B, K, 3, POSE_DOF + J_root.shape[-1]))
     if translate:
         out[..., :3] = np.eye(3)
-    out[..., 3:6] = -np.einsum("bij,bkjl->bkil", R, _skew(p_root))
+    out[..., 3:6] = -np.einsum("bij,bkjl->bkil", R, skew(p_root))
     out[..., 6:] = np.einsum("bij,bkja->bkia", R, J_root)
     return out
 
@@ -461,23 +453,12 @@ def linearize_distances(
     return project_witness(problem, geom_p, geom_R, witness)[1]
 
 
-def exp_so3(omega: np.ndarray) -> np.ndarray:
-    """(B, 3, 3) rotation matrices exp([omega]x) of rotation vectors (B, 3) [rad] (Rodrigues)."""
-    angle = np.linalg.norm(omega, axis=-1)
-    small = angle < 1e-8
-    safe = np.where(small, 1.0, angle)
-    K = _skew(omega)
-    a = np.where(small, 1.0 - angle**2 / 6.0, np.sin(angle) / safe)[:, None, None]
-    b = np.where(small, 0.5 - angle**2 / 24.0, (1.0 - np.cos(angle)) / safe**2)[:, None, None]
-    return np.eye(3) + a * K + b * (K @ K)
-
-
 def retract(
     problem: GraspProblem, position: np.ndarray, rotation: np.ndarray, actuated: np.ndarray, step: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Apply steps (B, 6 + na): ``h + dh``, ``R exp([dw])``, ``clip(a + da)``."""
     lower, upper = problem.bounds
-    new_rotation = rotation @ exp_so3(step[:, 3:6])
+    new_rotation = rotation @ matrix_exp(step[:, 3:6])
     u, _, vt = np.linalg.svd(new_rotation)  # re-orthonormalize against round-off drift
     new_rotation = u @ vt
     return position + step[:, :3], new_rotation, np.clip(actuated + step[:, 6:], lower, upper)

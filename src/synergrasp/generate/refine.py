@@ -38,7 +38,7 @@ import numpy as np
 from synergrasp._validation import as_grasp_batch, check_int, check_positive
 from synergrasp.errors import InvalidParameterError
 from synergrasp.generate.closing import approach, approach_direction, close, hand_fingers
-from synergrasp.generate.problem import GraspProblem, exp_so3
+from synergrasp.generate.problem import GraspProblem
 from synergrasp.generate.sdf_grid import GridSignedDistance
 from synergrasp.generate.solver import DEFAULT_ITERATIONS, solve
 from synergrasp.generate.trials import Trials, open_hand
@@ -55,6 +55,7 @@ from synergrasp.parallel import run_tasks
 from synergrasp.progress import ProgressCallback
 from synergrasp.robots.kinematics import body_poses, site_poses
 from synergrasp.robots.model import RobotModel
+from synergrasp.spatial import matrix_exp, rotation_angle
 
 DEFAULT_CLEARANCE = 5e-3
 """[m] distance from the object the open hand is backed off to before it approaches."""
@@ -128,12 +129,6 @@ class RefinedGrasps:
             "back_off_mean_m": float(self.back_off.mean()),
             "rolled_fraction": float(np.mean(self.roll != 0.0)),
         }
-
-
-def _rotation_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(N,) [rad] angle of ``a^T b`` for rotations (N, 3, 3)."""
-    cosine = (np.einsum("bij,bij->b", a, b) - 1.0) / 2.0
-    return np.arccos(np.clip(cosine, -1.0, 1.0))
 
 
 def back_off(hand: RobotModel, obj: SignedDistanceObject, position: np.ndarray, rotation: np.ndarray,
@@ -211,7 +206,7 @@ def _approach_line(problem: GraspProblem, cached: SignedDistanceObject, position
     positions [m] and witness points of the rows, and ``index`` (N,): each row's place among them (-1: not computed).
     """
     roll, shift_u, shift_v = key
-    turn = exp_so3(direction[rows] * roll)  # (B, 3, 3), the identity for roll 0
+    turn = matrix_exp(direction[rows] * roll)  # (B, 3, 3), the identity for roll 0
     turned = np.einsum("bij,bjk->bik", turn, rotation[rows])
     root = pivot[rows] + np.einsum("bij,bj->bi", turn, position[rows] - pivot[rows])
     line = root + shift_u * across[rows, 0] + shift_v * across[rows, 1]
@@ -400,7 +395,7 @@ def _refine_batch(hand: RobotModel, obj: SignedDistanceObject, cached: SignedDis
         joints=hand.joints_from_actuated(final_actuated),
         **checks,
         translation=np.linalg.norm(final_position - position, axis=1),
-        rotation_angle=_rotation_angle(final_rotation, rotation),
+        rotation_angle=rotation_angle(final_rotation, rotation),
         back_off=moved,
         roll=kept_roll,
         polished=polished,

@@ -32,6 +32,7 @@ from synergrasp._validation import check_int
 from synergrasp.grasp.contacts import SignedDistanceObject, hand_surface_points
 from synergrasp.robots.kinematics import body_poses, site_poses
 from synergrasp.robots.model import RobotModel
+from synergrasp.spatial import axis_angle_matrix
 
 DEFAULT_POSITIONS = 5
 DEFAULT_ORIENTATIONS = 637
@@ -154,12 +155,7 @@ def actuated_bounds(hand: RobotModel) -> tuple[np.ndarray, np.ndarray]:
 def _random_rotations(rng: np.random.Generator, count: int, max_angle: float) -> np.ndarray:
     axis = rng.normal(size=(count, 3))
     axis /= np.linalg.norm(axis, axis=1, keepdims=True)
-    angle = rng.uniform(0.0, max_angle, size=count)
-    K = np.zeros((count, 3, 3))
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -axis[:, 2], axis[:, 1], -axis[:, 0]
-    K = K - K.transpose(0, 2, 1)
-    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
-    return np.eye(3) + s * K + (1.0 - c) * K @ K
+    return axis_angle_matrix(axis, rng.uniform(0.0, max_angle, size=count))
 
 
 def make_trials(

@@ -39,6 +39,7 @@ from synergrasp.errors import InvalidParameterError, ModelError
 from synergrasp.grasp.quality import DEFAULT_CONE_EDGES, DEFAULT_FRICTION, ferrari_canny_batch
 from synergrasp.robots.kinematics import body_poses, site_positions
 from synergrasp.robots.model import RobotModel
+from synergrasp.spatial import quat_to_matrix
 
 
 class SignedDistanceObject(Protocol):
@@ -257,12 +258,6 @@ def _project_local(kind: int, size: np.ndarray, points: np.ndarray) -> np.ndarra
     return points
 
 
-def _quat_to_matrix(quat: np.ndarray) -> np.ndarray:
-    matrix = np.zeros(9)
-    mujoco.mju_quat2Mat(matrix, np.asarray(quat, dtype=np.float64))
-    return matrix.reshape(3, 3)
-
-
 def _mesh_points(m: mujoco.MjModel, geom: int) -> np.ndarray:
     mesh = int(m.geom_dataid[geom])
     start, count = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
@@ -296,7 +291,7 @@ def hand_collision_geoms(hand: RobotModel) -> tuple[CollisionGeom, ...]:
                 kind=kind,
                 size=np.array(m.geom_size[g], dtype=np.float64),
                 position=np.array(m.geom_pos[g], dtype=np.float64),
-                rotation=_quat_to_matrix(m.geom_quat[g]),
+                rotation=quat_to_matrix(m.geom_quat[g]),
                 vertices=_mesh_points(m, g) if kind == _MESH else None,
             )
         )

@@ -6,6 +6,7 @@ import numpy as np
 
 from synergrasp._validation import as_batch
 from synergrasp.errors import InvalidParameterError
+from synergrasp.spatial import quat_to_matrix
 
 IDENTITY_QUAT = (1.0, 0.0, 0.0, 0.0)
 ORIGIN = (0.0, 0.0, 0.0)
@@ -30,32 +31,6 @@ def check_pose(position: object, quat: object) -> tuple[tuple[float, float, floa
     if q[0] < 0:  # one canonical sign per rotation keeps equal poses equal
         q = -q
     return tuple(float(v) for v in p[0]), tuple(float(v) for v in q)
-
-
-def quat_to_matrix(quat: tuple[float, ...] | np.ndarray) -> np.ndarray:
-    """Rotation matrix (3, 3) of a unit quaternion (w, x, y, z); columns are the rotated frame's axes."""
-    w, x, y, z = quat
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-def quat_multiply(a: tuple[float, ...] | np.ndarray, b: tuple[float, ...] | np.ndarray) -> np.ndarray:
-    """Hamilton product ``a * b`` (4,) of two scalar-first quaternions (rotation ``b`` first, then ``a``)."""
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return np.array(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ]
-    )
 
 
 def homogeneous(position: tuple[float, ...], quat: tuple[float, ...]) -> np.ndarray:

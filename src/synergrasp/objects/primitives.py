@@ -14,9 +14,10 @@ import numpy as np
 
 from synergrasp._validation import check_int, check_positive
 from synergrasp.errors import InvalidParameterError
-from synergrasp.objects._frames import IDENTITY_QUAT, ORIGIN, check_pose, homogeneous, quat_multiply, quat_to_matrix
+from synergrasp.objects._frames import IDENTITY_QUAT, ORIGIN, check_pose, homogeneous
 from synergrasp.objects.base import AABB, GraspObject
 from synergrasp.objects.mujoco_geometry import GeomRecord
+from synergrasp.spatial import quat_multiply, quat_to_matrix
 
 if TYPE_CHECKING:  # trimesh is imported where it is used: it takes seconds to load and most runs never need it
     import trimesh

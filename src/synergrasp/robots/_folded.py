@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from synergrasp.spatial import skew
+
 Entry = float | np.ndarray
 Vec = list[Entry]
 Mat = list[list[Entry]]
@@ -106,8 +108,7 @@ def cross(a: Vec, b: Vec) -> Vec:
 
 def rotation_about(axis: np.ndarray, angle: np.ndarray) -> Mat:
     """Rodrigues rotation by ``angle`` (batch,) [rad] about the constant unit ``axis`` (3,): I + s K + (1 - c) K^2."""
-    x, y, z = (constant(a) for a in axis)
-    K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    K = skew([constant(a) for a in axis])
     K2 = K @ K
     s = np.sin(angle)
     one_minus_c = 1.0 - np.cos(angle)

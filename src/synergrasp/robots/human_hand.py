@@ -40,6 +40,7 @@ import numpy as np
 
 from synergrasp._validation import check_positive
 from synergrasp.errors import InvalidParameterError
+from synergrasp.spatial import axis_angle_quat, quat_multiply
 
 DEFAULT_HAND_LENGTH = 0.19
 """Default hand length HL (wrist crease to middle fingertip) [m]."""
@@ -184,17 +185,6 @@ def _finger(name: str, hl: float) -> list[_Segment]:
     ]
 
 
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product of quaternions (w, x, y, z)."""
-    w1, v1, w2, v2 = a[0], a[1:], b[0], b[1:]
-    return np.array([w1 * w2 - v1 @ v2, *(w1 * v2 + w2 * v1 + np.cross(v1, v2))])
-
-
-def _axis_quat(axis: tuple[float, float, float], angle: float) -> np.ndarray:
-    """Quaternion (w, x, y, z) of a turn by ``angle`` [rad] about the unit ``axis``."""
-    return np.array([np.cos(angle / 2), *(np.sin(angle / 2) * np.array(axis))])
-
-
 def _thumb_ray(angle: float, elevation: float) -> np.ndarray:
     """(3,) unit direction of the thumb at q = 0 in the hand frame: ``angle`` radial of +y, ``elevation`` palmar."""
     return np.array([np.sin(angle) * np.cos(elevation), np.cos(angle) * np.cos(elevation), np.sin(elevation)])
@@ -212,7 +202,7 @@ def _thumb(hl: float) -> list[_Segment]:
     pronation = np.deg2rad(THUMB_PRONATION_DEG)
     lengths = np.array(SEGMENT_RATIOS["thumb"][1:]) * hl
     cmc = tuple(SEGMENT_RATIOS["thumb"][0] * hl * _thumb_ray(angle, elevation))
-    metacarpal_turn = _quat_mul(_axis_quat((0.0, 0.0, -1.0), angle), _axis_quat((1.0, 0.0, 0.0), elevation))
+    metacarpal_turn = quat_multiply(axis_angle_quat((0.0, 0.0, -1.0), angle), axis_angle_quat((1.0, 0.0, 0.0), elevation))
     pronated_pad = (float(np.sin(pronation)), 0.0, float(np.cos(pronation)))  # in the metacarpal frame
     radius = {bone: THUMB_RADIUS[bone] * hl for bone in _THUMB_BONES}
     return [
@@ -222,7 +212,7 @@ def _thumb(hl: float) -> list[_Segment]:
             lengths[0], radius["metacarpal"], pronated_pad,
         ),
         _Segment(
-            "thumb_proximal", (0.0, lengths[0], 0.0), tuple(float(c) for c in _axis_quat((0.0, 1.0, 0.0), pronation)),
+            "thumb_proximal", (0.0, lengths[0], 0.0), tuple(float(c) for c in axis_angle_quat((0.0, 1.0, 0.0), pronation)),
             (("thumb_mcp", _FLEX_AXIS),), lengths[1], radius["proximal"],
         ),
         _Segment(

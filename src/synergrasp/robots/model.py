@@ -37,6 +37,7 @@ import mujoco
 import numpy as np
 
 from synergrasp.errors import InvalidParameterError, ModelError, NotFoundError
+from synergrasp.spatial import quat_to_matrix
 
 MODELS_DIR = Path(__file__).parent / "models"
 """Folder of the built-in MJCF files and their sidecars."""
@@ -243,12 +244,6 @@ def _name(m: mujoco.MjModel, obj: mujoco.mjtObj, index: int) -> str:
     return mujoco.mj_id2name(m, obj, index) or f"{obj.name.removeprefix('mjOBJ_').lower()}{index}"
 
 
-def _quat_to_mat(quat: np.ndarray) -> np.ndarray:
-    mat = np.zeros(9)
-    mujoco.mju_quat2Mat(mat, np.asarray(quat, dtype=np.float64))
-    return mat.reshape(3, 3)
-
-
 def _flatten_tree(m: mujoco.MjModel, root: int, joint_ids: list[int]) -> KinematicTree:
     """Flatten the MuJoCo body subtree of ``root`` into index arrays (root body frame = identity)."""
     bodies = [b for b in range(1, m.nbody) if body_descends_from(m, b, root)]
@@ -256,7 +251,7 @@ def _flatten_tree(m: mujoco.MjModel, root: int, joint_ids: list[int]) -> Kinemat
     joint_local = {j: i for i, j in enumerate(joint_ids)}
     parent = np.array([-1 if b == root else local[int(m.body_parentid[b])] for b in bodies], dtype=np.int64)
     body_pos = np.array([np.zeros(3) if b == root else m.body_pos[b] for b in bodies])
-    body_rot = np.array([np.eye(3) if b == root else _quat_to_mat(m.body_quat[b]) for b in bodies])
+    body_rot = np.array([np.eye(3) if b == root else quat_to_matrix(m.body_quat[b]) for b in bodies])
     body_joints = tuple(
         tuple(joint_local[j] for j in range(m.njnt) if m.jnt_bodyid[j] == b and j in joint_local) for b in bodies
     )
@@ -283,7 +278,7 @@ def _flatten_tree(m: mujoco.MjModel, root: int, joint_ids: list[int]) -> Kinemat
         site_names=tuple(_name(m, mujoco.mjtObj.mjOBJ_SITE, s) for s in sites),
         site_body=np.array([local[int(m.site_bodyid[s])] for s in sites], dtype=np.int64),
         site_pos=_readonly(np.array([m.site_pos[s] for s in sites]).reshape(-1, 3)),
-        site_rot=_readonly(np.array([_quat_to_mat(m.site_quat[s]) for s in sites]).reshape(-1, 3, 3)),
+        site_rot=_readonly(np.array([quat_to_matrix(m.site_quat[s]) for s in sites]).reshape(-1, 3, 3)),
         body_ancestors=tuple(ancestors),
         mj_body=np.array(bodies, dtype=np.int64),
         mj_joint=np.array(joint_ids, dtype=np.int64),

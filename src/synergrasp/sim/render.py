@@ -12,6 +12,7 @@ from synergrasp.errors import SynergraspError
 from synergrasp.objects.base import GraspObject
 from synergrasp.robots.model import RobotModel
 from synergrasp.sim.scene import Scene, build_scene
+from synergrasp.spatial import matrix_to_quat
 
 
 class RenderError(SynergraspError):
@@ -159,9 +160,7 @@ def render_grasp_grid(
             if object_position is not None:
                 data.qpos[scene.object_qpos:scene.object_qpos + 3] = object_position[index]
             if object_rotation is not None:
-                quat = np.zeros(4)
-                mujoco.mju_mat2Quat(quat, np.ascontiguousarray(object_rotation[index]).ravel())
-                data.qpos[scene.object_qpos + 3:scene.object_qpos + 7] = quat
+                data.qpos[scene.object_qpos + 3:scene.object_qpos + 7] = matrix_to_quat(object_rotation[index])
             mujoco.mj_forward(scene.model, data)
             renderer.update_scene(data, camera=frame_camera(scene.model, data, azimuth=azimuth, elevation=elevation))
             images[index] = renderer.render()

@@ -20,6 +20,7 @@ from synergrasp.errors import ModelError, NotFoundError
 from synergrasp.objects.base import GraspObject
 from synergrasp.objects.mujoco_geometry import GeomRecord
 from synergrasp.robots.model import RobotModel, body_descends_from
+from synergrasp.spatial import matrix_to_quat
 
 OBJECT_BODY = "object"
 """Name of the object's body in every scene."""
@@ -58,13 +59,6 @@ class Scene:
     def set_joints(self, data: mujoco.MjData, joints: np.ndarray) -> None:
         """Write the hand's joint values (nj,) [rad] into ``data.qpos``."""
         data.qpos[self.qpos_address] = joints
-
-
-def rotation_to_quat(rotation: np.ndarray) -> np.ndarray:
-    """(4,) scalar-first unit quaternion of a (3, 3) rotation matrix."""
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rotation, dtype=np.float64).ravel())
-    return quat
 
 
 def hand_spec(hand: RobotModel) -> mujoco.MjSpec:
@@ -159,7 +153,7 @@ def build_scene(
     if base_position is not None:
         root.pos = np.asarray(base_position, dtype=np.float64)
     if base_rotation is not None:
-        root.quat = rotation_to_quat(base_rotation)
+        root.quat = matrix_to_quat(base_rotation)
     if obj is not None:
         add_object(spec, obj.mujoco_geoms())
     if studio:
@@ -293,7 +287,7 @@ class PhysicsScene:
 
     def set_base(self, data: mujoco.MjData, position: np.ndarray, rotation: np.ndarray) -> None:
         """Put the hand's root body and its mocap target at ``T_world_root``: position (3,) [m], rotation (3, 3)."""
-        quat = rotation_to_quat(rotation)
+        quat = matrix_to_quat(rotation)
         data.mocap_pos[self.mocap] = position
         data.mocap_quat[self.mocap] = quat
         data.qpos[self.root_qpos:self.root_qpos + 3] = position

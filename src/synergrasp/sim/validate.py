@@ -41,6 +41,7 @@ from synergrasp.sim.scene import (
     contacts_between,
     physics_scene,
 )
+from synergrasp.spatial import rotation_angle
 
 GRAVITY_DIRECTIONS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
 """(6, 3) unit directions of the gravity test, in the object frame: +x, -x, +y, -y, +z, -z."""
@@ -138,8 +139,7 @@ def _pose_error(reference: tuple[np.ndarray, np.ndarray], current: tuple[np.ndar
                 ) -> tuple[float, float]:
     """Translation [m] and rotation angle [rad] between two poses."""
     translation = float(np.linalg.norm(current[0] - reference[0]))
-    cosine = (np.trace(reference[1].T @ current[1]) - 1.0) / 2.0
-    return translation, float(np.arccos(np.clip(cosine, -1.0, 1.0)))
+    return translation, float(rotation_angle(reference[1], current[1]))
 
 
 class GraspTester:
