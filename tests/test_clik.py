@@ -97,19 +97,39 @@ def test_pseudo_inverse_right_inverse_and_projector():
 
 def test_svh_posture_mapped_from_equivalent_human_fingertips_is_recovered():
     from synergrasp.demonstration.human_arm import human_hand_model
-    from synergrasp.mapping.hand import R_SVHPALM_HUMANPALM, digit_reach, fingertip_clik, hand_geometry, scale_fingertips
+    from synergrasp.mapping.hand import digit_reach, fingertip_clik, hand_geometry, palm_to_palm, scale_fingertips
 
     hand = load_robot("schunk_svh")
     rng = np.random.default_rng(7)
     motors = rng.uniform(0.15, 0.85, (4, hand.na)) * hand.actuated_upper
     tips = site_poses(hand, hand.joints_from_actuated(motors), hand.fingertip_sites).position
-    robot, human = hand_geometry(hand), hand_geometry(human_hand_model(0.18))
+    human_model = human_hand_model(0.18)
+    robot, human = hand_geometry(hand), hand_geometry(human_model)
+    R_robot_human = palm_to_palm(hand, human_model)
     # invert the mapping by hand: robot palm frame -> per-digit unscaling -> human palm axes
     in_palm = (tips - robot.palm_position) @ robot.palm_rotation
-    human_tips = human.bases + ((in_palm - robot.bases) / (robot.lengths / human.lengths)[:, None]) @ R_SVHPALM_HUMANPALM
-    targets = scale_fingertips(human_tips, human, robot, R_SVHPALM_HUMANPALM)
+    human_tips = human.bases + ((in_palm - robot.bases) / (robot.lengths / human.lengths)[:, None]) @ R_robot_human
+    targets = scale_fingertips(human_tips, human, robot, R_robot_human)
     np.testing.assert_allclose(targets, tips, atol=1e-12)
     distance, _ = digit_reach(hand, targets)
     assert distance.max() < 1e-3  # grid search + 200 refining steps: far below REACH_TOLERANCE
     fit = fingertip_clik(hand, targets, ClikSettings(max_iterations=800, tolerance=1e-9))
     assert fit.distance.max() < 1e-4
+
+
+@pytest.mark.parametrize("name", ["schunk_svh", "human_hand"])
+def test_palm_axes_point_distal_along_the_fingers_and_radial_to_the_thumb(name):
+    """The sidecar's anatomical palm axes against the hand's own geometry at q = 0: the middle finger points distal,
+    the thumb tip lies radial and palmar, the index finger radial of the little finger."""
+    from synergrasp.demonstration.human_arm import human_hand_model
+    from synergrasp.mapping.hand import hand_geometry
+
+    hand = human_hand_model(0.18) if name == "human_hand" else load_robot(name)
+    geometry = hand_geometry(hand)
+    q0 = np.clip(np.zeros(hand.nj), hand.joint_lower, hand.joint_upper)
+    tips = site_poses(hand, q0, hand.fingertip_sites).position
+    radial, distal, palmar = (((tips - geometry.palm_position) @ geometry.palm_rotation) @ hand.palm_axes).T
+    thumb, index, middle, little = 0, 1, 2, 4
+    assert distal[middle] > 0.9 * np.linalg.norm([radial[middle], distal[middle], palmar[middle]])
+    assert radial[thumb] > 0 and palmar[thumb] > 0
+    assert radial[index] > radial[little]

@@ -7,7 +7,7 @@ import pytest
 from synergrasp.control import ArmControlSettings, ArmController, JointLimits, PoseTrajectory, SiteKinematics
 from synergrasp.control.arm import _quaternion_error
 from synergrasp.errors import InvalidParameterError, NotFoundError
-from synergrasp.experiment import ARM_JOINTS, HOME, ReachOptions, ReachSimulation, table_scene
+from synergrasp.experiment import ReachOptions, ReachSimulation, table_scene
 from synergrasp.objects import parse_spec
 from synergrasp.robots import load_robot, site_jacobians, site_poses
 from synergrasp.spatial import (
@@ -17,6 +17,10 @@ from synergrasp.spatial import (
     quat_to_matrix,
     quaternion_error,
 )
+
+LWR_SVH = load_robot("kuka_lwr4_svh")
+ARM_JOINTS = LWR_SVH.chain_joints(LWR_SVH.palm_site)
+HOME = LWR_SVH.home[[LWR_SVH.joint_index(n) for n in ARM_JOINTS]]
 
 
 @pytest.fixture(scope="module")

@@ -4,12 +4,14 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from synergrasp.demonstration.human_arm import human_hand_model
 from synergrasp.demonstration.synthetic import (_palm_pose, _tracker_orientation, demonstration_plan,
                                                synthesize_demonstrations)
 from synergrasp.io.demonstration import read_hand_recording
 from synergrasp.io.robot_grasps import read_robot_grasps, write_robot_grasps
 from synergrasp.mapping.demonstrations import map_demonstrations
-from synergrasp.mapping.hand import R_SVHPALM_HUMANPALM
+from synergrasp.mapping.hand import palm_to_palm
+from synergrasp.robots import load_robot
 from synergrasp.robots.human_hand import DEFAULT_HAND_LENGTH
 from synergrasp.spatial import (matrix_to_quat, quat_mean, quat_multiply, quat_normalize, quat_to_matrix,
                                           rotation_angle)
@@ -145,7 +147,7 @@ def test_one_palm_orientation_family_and_one_alpha_eps_cluster_per_family_and_gr
     rng = np.random.default_rng(0)
     plan = demonstration_plan(5, 0)
     R = np.array([_palm_pose(task, DEFAULT_HAND_LENGTH, rng)[1] for task in plan])
-    R = _tracker_orientation(R, rng) @ R_SVHPALM_HUMANPALM.T
+    R = _tracker_orientation(R, rng) @ palm_to_palm(load_robot("schunk_svh"), human_hand_model(DEFAULT_HAND_LENGTH)).T
     q = matrix_to_quat(R)
     groups = np.array([f"{t.family}/{t.grasp_type}" for t in plan])
     alpha_eps = CartesianSynergies().fit(rng.normal(size=(len(q), 3)), q).transform(np.zeros((len(q), 3)), q)[:, 1]

@@ -9,7 +9,7 @@ import pytest
 from synergrasp.control import QUINTIC_PEAK_SPEED
 from synergrasp.ensemble import GraspPrediction, train_grasp_networks
 from synergrasp.errors import InvalidParameterError, NotFoundError
-from synergrasp.experiment import (HOME, PAPER1_GRASPS, PlanSettings, ReachOptions, plan_grasp, reach_scene,
+from synergrasp.experiment import (PAPER1_GRASPS, PlanSettings, ReachOptions, plan_grasp, reach_scene,
                                    rest_height, run_experiment, run_reach, seen_in_training, table_scene,
                                    training_objects)
 from synergrasp.experiment.reach import approach_posture
@@ -18,6 +18,8 @@ from synergrasp.robots import load_robot
 from synergrasp.spatial import axis_angle_matrix, matrix_to_quat
 
 from _mnn_data import synthetic_robot_grasps
+
+HOME = load_robot("kuka_lwr4_svh").home[:7]  # the arm's 7 joints come first
 
 
 def _prediction(position, rotation, motors=np.zeros(9)):
@@ -133,22 +135,26 @@ def test_seen_objects_compare_sizes_and_leave_held_out_objects_out(networks):
 
 
 @pytest.mark.slow
-def test_one_reach_and_the_experiment_record(networks):
+def test_a_free_space_reach_reaches_and_the_experiment_record(networks):
+    # a reach that nothing blocks: the palm 3 cm above the sphere's top, facing down, no overreach; the arm must
+    # follow the planned path and arrive at the planned pose (the hand then closes on nothing)
+    spec, grasp = "sphere:diameter=0.06", "power"
+    free = ReachOptions(hold_time=0.3, guarded=False, plan=PlanSettings(overreach=0.0))
+    above = _prediction([0.0, 0.0, 0.09], axis_angle_matrix(np.array([1.0, 0.0, 0.0]), np.pi))
+    result = run_reach(reach_scene(spec, free), networks, spec, grasp, options=free, prediction=above)
+    assert result.tracking_error_m < 5e-3
+    assert result.palm_error_m < 1e-3 and result.palm_error_rad < 1e-3
+    assert not result.success and abs(result.object_rise) < 1e-6  # the object was never touched
+    assert result.motors.shape == result.target_motors.shape == (9,)
     # unguarded: the approach runs to its end, ``overreach`` past the plan (the synthetic networks' grasp comes from
     # below, through the table: a guarded approach stops on the table, where the pressed hand turns)
     options = ReachOptions(hold_time=0.3, guarded=False)
-    spec, grasp = "sphere:diameter=0.06", "power"
-    scene = reach_scene(spec, options)
-    result = run_reach(scene, networks, spec, grasp, options=options)
-    assert result.palm_error_rad < 0.05 and result.tracking_error_m >= 0
-    assert result.palm_error_m == pytest.approx(options.plan.overreach, abs=5e-3)
-    assert result.success == (result.object_rise >= options.plan.lift - options.drop_tolerance)
-    assert result.motors.shape == result.target_motors.shape == (9,)
     experiment = run_experiment(networks, [(spec, grasp)], options=options)
     record = experiment.to_dict()
     assert set(record) == {"success_rate", "success_rate_without_correction", "grasps"}
     (row,) = record["grasps"]
     assert {"object", "grasp", "seen_in_training", "palm_error_m", "palm_error_rad", "success",
             "success_without_correction"} <= set(row)
-    assert row["palm_error_m"] == pytest.approx(result.palm_error_m, abs=1e-12)  # deterministic
+    assert row["palm_error_m"] == pytest.approx(options.plan.overreach, abs=5e-3)
+    assert row["palm_error_rad"] < 0.05
     assert record["success_rate"] == float(row["success"])

@@ -252,6 +252,9 @@ def test_combined_sidecar_is_the_arm_sidecar_plus_the_prefixed_hand_sidecar():
     for key in ("fingertip_sites", "contact_sites", "posture_actuators", "digit_bases"):
         assert side[key] == [HAND_PREFIX + s for s in hand_side[key]], key
     assert side["opposition_actuator"] == HAND_PREFIX + hand_side["opposition_actuator"]
+    assert side["palm_axes"] == hand_side["palm_axes"]
+    assert side["home"] == arm_side["home"]
+    assert side["hand_prefix"] == HAND_PREFIX
 
 
 def test_combined_sidecar_sites_exist(combined):

@@ -62,6 +62,29 @@ def test_user_hand_names_its_digit_bases_and_opposition_actuator(tmp_path):
         hand_geometry(load_robot("barrett"))
 
 
+def test_home_posture_from_the_sidecar_over_the_mjcf_keyframe(tmp_path):
+    path = tmp_path / "gripper.xml"
+    path.write_text(USER_HAND.replace("</mujoco>", '<keyframe><key name="home" qpos="0.25 0.25"/></keyframe></mujoco>'))
+    np.testing.assert_array_equal(load_robot(path).home, [0.25, 0.25])
+    (tmp_path / "gripper.toml").write_text("home = { right_j = 0.75 }\n")
+    np.testing.assert_array_equal(load_robot(path).home, [0.25, 0.75])
+    path.write_text(USER_HAND.replace('range="0 1"', 'range="0.5 1"'))  # qpos0 = 0 lies outside: clipped into range
+    np.testing.assert_array_equal(load_robot(path).home, [0.5, 0.75])
+
+
+def test_the_arm_of_an_arm_with_a_hand_is_the_palm_sites_chain():
+    robot = load_robot("kuka_lwr4_svh")
+    arm = load_robot("kuka_lwr4")
+    assert robot.chain_joints(robot.palm_site) == arm.joint_names
+    assert robot.chain_joints("svh_index_tip")[:7] == arm.joint_names
+    assert len(robot.chain_joints("svh_index_tip")) > 7  # the index finger's own joints follow
+    np.testing.assert_array_equal(robot.home[:7], arm.home)
+    assert arm.home[3] == pytest.approx(1.4) and np.all(robot.home[7:] == np.clip(0.0, robot.joint_lower[7:],
+                                                                                   robot.joint_upper[7:]))
+    np.testing.assert_array_equal(robot.palm_axes, load_robot("schunk_svh").palm_axes)
+    assert robot.hand_prefix == "svh_" and load_robot("barrett").palm_axes is None
+
+
 def test_user_hand_without_sidecar_gets_defaults(tmp_path):
     path = tmp_path / "gripper.xml"
     path.write_text(USER_HAND)
@@ -82,6 +105,13 @@ SIDECAR_ERRORS = [
     ('fingertip_sites = ["left_tip", "right_tip"]\ndigit_bases = ["left"]\n', ModelError,
      "digit_bases must name one body per fingertip site \\(2\\); got 1"),
     ('opposition_actuator = "thumb"\n', NotFoundError, "unknown actuator 'thumb'"),
+    ("palm_axes = [[1, 0, 0], [0, 1, 0], [0, 0, -1]]\n", ModelError, "palm_axes must be 3 rows of a rotation"),
+    ("palm_axes = [1, 0, 0]\n", ModelError, "palm_axes must be 3 rows of a rotation"),
+    ("home = { left_j = 2.0 }\n", ModelError, "home left_j must be a number within the joint range \\[0, 1\\]"),
+    ('home = { left_j = "open" }\n', ModelError, "home left_j must be a number"),
+    ("home = { elbow = 0.5 }\n", NotFoundError, "unknown joint 'elbow'"),
+    ("home = 0.5\n", ModelError, "home must be a table of joint = value"),
+    ("hand_prefix = 3\n", ModelError, "hand_prefix must be a string"),
 ]
 
 
@@ -101,8 +131,10 @@ def test_a_builtin_hand_loaded_by_its_file_keeps_its_traits():
 
     by_name, by_path = load_robot("barrett"), load_robot(MODELS_DIR / "barrett.xml")
     assert by_name.name != by_path.name  # nothing can be looked up by the name
-    for trait in ("posture_actuators", "backdrivable", "clutch_couplings", "digit_bases", "opposition_actuator"):
+    for trait in ("posture_actuators", "backdrivable", "clutch_couplings", "digit_bases", "opposition_actuator",
+                  "hand_prefix"):
         assert getattr(by_path, trait) == getattr(by_name, trait), trait
+    np.testing.assert_array_equal(by_path.home, by_name.home)
     assert by_path.posture_actuators == ("spread",) and not by_path.backdrivable
     ball = parse_spec("sphere:diameter=0.06")
     scenes = [physics_scene(hand, ball) for hand in (by_name, by_path)]

@@ -11,12 +11,12 @@ output to the palm's path and the hand target, one reach-to-grasp (reach, approa
 from synergrasp.experiment.paper1 import (PAPER1_GRASPS, ExperimentGrasp, ExperimentResult, run_experiment,
                                           seen_in_training, training_objects)
 from synergrasp.experiment.planner import GraspPlan, PlanSettings, lift_trajectory, plan_grasp
-from synergrasp.experiment.reach import (HOME, OBJECT_XY, ROBOT, ReachOptions, ReachResult, ReachSimulation,
+from synergrasp.experiment.reach import (OBJECT_XY, ROBOT, ReachOptions, ReachResult, ReachSimulation,
                                          reach_scene, reach_to_grasp, run_reach)
-from synergrasp.experiment.scene import ARM_JOINTS, TableScene, rest_height, table_scene
+from synergrasp.experiment.scene import TableScene, rest_height, table_scene
 
 __all__ = [
-    "ARM_JOINTS", "HOME", "OBJECT_XY", "PAPER1_GRASPS", "ROBOT", "ExperimentGrasp", "ExperimentResult", "GraspPlan",
+    "OBJECT_XY", "PAPER1_GRASPS", "ROBOT", "ExperimentGrasp", "ExperimentResult", "GraspPlan",
     "PlanSettings", "ReachOptions", "ReachResult", "ReachSimulation", "TableScene", "lift_trajectory", "plan_grasp",
     "reach_scene", "reach_to_grasp", "rest_height", "run_experiment", "run_reach", "seen_in_training",
     "table_scene", "training_objects",

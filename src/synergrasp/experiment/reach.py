@@ -31,15 +31,15 @@ from synergrasp.control.trajectory import PoseTrajectory
 from synergrasp.ensemble.grasp_networks import GraspNetworks, GraspPrediction, predict_grasp
 from synergrasp.errors import InvalidParameterError, NotFoundError
 from synergrasp.experiment.planner import PlanSettings, lift_trajectory, plan_grasp
-from synergrasp.experiment.scene import ARM_JOINTS, TableScene, table_scene
+from synergrasp.experiment.scene import TableScene, table_scene
 from synergrasp.objects import parse_spec
 from synergrasp.robots import load_robot
 from synergrasp.robots.model import RobotModel
 from synergrasp.spatial import rotation_angle
 
 ROBOT = "kuka_lwr4_svh"
-HOME = (0.0, -0.5, 0.0, 1.4, 0.0, -0.9, 0.0)
-"""[rad] the LWR's start posture (palm in front of the base, about 0.4 m up); also the null-space rest posture."""
+"""The experiment's robot by default: an arm_hand model; the reach starts at its sidecar's ``home`` posture (palm in
+front of the base, about 0.4 m up), also the CLIK's null-space rest posture."""
 OBJECT_XY = (0.70, 0.0)
 """[m] where the object stands on the table, world (arm base) frame."""
 
@@ -147,25 +147,26 @@ class ReachSimulation:
         model = scene.model
         self.model, self.data = model, mujoco.MjData(model)
         robot = scene.robot
-        self.controller = ArmController(SiteKinematics(robot, robot.palm_site, ARM_JOINTS),
-                                        JointLimits.of(robot, ARM_JOINTS), HOME, options.arm)
+        self.home = robot.home[[robot.joint_index(n) for n in scene.arm_joints]]
+        self.controller = ArmController(SiteKinematics(robot, robot.palm_site, scene.arm_joints),
+                                        JointLimits.of(robot, scene.arm_joints), self.home, options.arm)
         self.substeps = int(round(model.opt.timestep / options.arm.dt))
         if self.substeps < 1 or abs(self.substeps * options.arm.dt - model.opt.timestep) > 1e-12:
             raise InvalidParameterError(f"The CLIK step dt must divide the physics step {model.opt.timestep}. "
                                         f"Got {options.arm.dt} instead.")
         self.damping = -model.actuator_biasprm[scene.arm_servos, 2]  # kv of each arm servo [N m s/rad]
-        self.q = np.array(HOME, dtype=np.float64)
-        self.qdot = np.zeros(len(ARM_JOINTS))
+        self.q = self.home.copy()
+        self.qdot = np.zeros(len(scene.arm_joints))
         self.hand_ctrl = np.zeros(len(scene.hand_servos))
         self._mass_work = np.zeros(model.nv)
         self._mass_out = np.zeros(model.nv)
 
     def reset(self, hand_motors: np.ndarray, hand_joints: np.ndarray) -> None:
-        """Reset the state: the arm at :data:`HOME`, the hand at ``hand_joints`` (nj_hand,) [rad] with servo targets
-        ``hand_motors`` (nu,) [rad], the object at rest on the table."""
+        """Reset the state: the arm at the robot's home posture, the hand at ``hand_joints`` (nj_hand,) [rad] with
+        servo targets ``hand_motors`` (nu,) [rad], the object at rest on the table."""
         s, d = self.scene, self.data
         mujoco.mj_resetData(self.model, d)
-        self.q, self.qdot = np.array(HOME, dtype=np.float64), np.zeros(len(ARM_JOINTS))
+        self.q, self.qdot = self.home.copy(), np.zeros(len(s.arm_joints))
         d.qpos[s.arm_qpos] = self.q
         d.qpos[s.hand_qpos] = hand_joints
         self.hand_ctrl = np.array(hand_motors, dtype=np.float64)
@@ -318,6 +319,6 @@ def reach_to_grasp(networks: GraspNetworks, spec: str, grasp_type: str, *, corre
                      render=render)
 
 
-__all__ = ["HOME", "OBJECT_XY", "ROBOT", "ReachOptions", "ReachResult", "ReachSimulation", "approach_posture",
+__all__ = ["OBJECT_XY", "ROBOT", "ReachOptions", "ReachResult", "ReachSimulation", "approach_posture",
            "reach_scene",
            "reach_to_grasp", "run_reach"]

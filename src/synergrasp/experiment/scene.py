@@ -28,10 +28,6 @@ from synergrasp.spatial import matrix_to_quat
 
 OBJECT_RGBA = (0.2, 0.45, 0.85, 1.0)
 """The object's colour in the table scene: blue, apart from the orange arm and the brown table in renders."""
-ARM_JOINTS = ("a1", "a2", "e1", "a3", "a4", "a5", "a6")
-"""The LWR 4+'s joints in ``kuka_lwr4_svh`` (the 7 first joints)."""
-HAND_PREFIX = "svh_"
-"""Prefix of the SVH's names in ``kuka_lwr4_svh``."""
 TABLE_GEOM = "table"
 TABLE_EXTENT = ((0.2, 1.0), (-0.6, 0.6), 0.05)
 """Table top in the world: x range, y range [m] and thickness [m]; its top is z = 0 (the arm's base stands beside
@@ -48,13 +44,14 @@ class TableScene:
 
     Attributes:
         model: the compiled MuJoCo model.
-        robot: the robot description (``kuka_lwr4_svh``).
-        arm_qpos, arm_dof: (7,) qpos / qvel address of each arm joint (:data:`ARM_JOINTS` order).
-        arm_servos: (7,) position servo of each arm joint; arm_feedforward: (7,) its torque feed-forward motor.
-        hand_servos: (nu,) the SVH servos in the order of ``motor_names`` (the driver's channel order).
-        motor_names: (nu,) the SVH's motor (channel) names without the prefix.
+        robot: the robot description (an arm_hand model such as ``kuka_lwr4_svh``).
+        arm_joints: (na,) the arm's joints: those that move the palm site (:meth:`RobotModel.chain_joints`).
+        arm_qpos, arm_dof: (na,) qpos / qvel address of each arm joint.
+        arm_servos: (na,) position servo of each arm joint; arm_feedforward: (na,) its torque feed-forward motor.
+        hand_servos: (nu,) the hand's servos (the actuators of the other joints) in the order of ``motor_names``.
+        motor_names: (nu,) their names without the robot's ``hand_prefix`` (the hand model's own names).
         posture_motors: those of them the robot's sidecar names posture actuators (held, not closed).
-        hand_qpos: (nj_hand,) qpos address of each hand joint (``robot.joint_names[7:]`` order).
+        hand_qpos: (nj_hand,) qpos address of each hand joint (the joints after the arm's, in joint order).
         palm_site: id of the palm site.
         object_body, object_qpos, object_dof: the free object's body, and its free joint's qpos / qvel address.
         object_geoms, robot_geoms: geom ids; table_geom: the table's geom id.
@@ -63,6 +60,7 @@ class TableScene:
 
     model: mujoco.MjModel
     robot: RobotModel
+    arm_joints: tuple[str, ...]
     arm_qpos: np.ndarray
     arm_dof: np.ndarray
     arm_servos: np.ndarray
@@ -122,7 +120,8 @@ def table_scene(
     """Compile the table scene with ``obj`` standing upright at ``object_xy`` (2,) [m] turned by ``object_yaw`` [rad].
 
     Args:
-        robot: ``kuka_lwr4_svh`` (or an arm_hand model with the same arm joint names and the ``svh_`` hand).
+        robot: an arm_hand model (``kuka_lwr4_svh``): its arm joints move the palm site, each has a position servo,
+            and the hand's actuators carry the sidecar's ``hand_prefix`` before the hand model's names.
         obj: the object (its frame: z up, the origin at ``rest_height`` above the table).
         object_xy: the object's origin on the table, world x, y [m].
         object_yaw: its rotation about the world z axis [rad].
@@ -136,10 +135,7 @@ def table_scene(
     for body in (root, *root.find_all(mujoco.mjtObj.mjOBJ_BODY)):
         body.gravcomp = 1.0
     m = robot.mj_model
-    for name in ARM_JOINTS:
-        servo = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
-        if servo < 0:
-            raise ModelError(f"{robot.name}: arm joint {name!r} has no servo of that name")
+    for name, servo in zip(robot.chain_joints(robot.palm_site), _arm_servos(robot)):
         limit = float(np.max(np.abs(m.actuator_forcerange[servo]))) if m.actuator_forcelimited[servo] else 1e3
         spec.add_actuator(name=f"{name}{FEEDFORWARD_SUFFIX}", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT,
                           ctrllimited=True, ctrlrange=[-limit, limit])
@@ -166,10 +162,26 @@ def table_scene(
     return _table_scene(model, robot, position, rotation)
 
 
+def _arm_servos(robot: RobotModel) -> list[int]:
+    """The actuator id of each arm joint's servo (the actuator whose transmission is that joint), arm joint order."""
+    m = robot.mj_model
+    driven = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, int(m.actuator_trnid[a, 0])): a for a in range(m.nu)
+              if int(m.actuator_trntype[a]) == int(mujoco.mjtTrn.mjTRN_JOINT)}
+    servos = []
+    for name in robot.chain_joints(robot.palm_site):
+        if name not in driven:
+            raise ModelError(f"{robot.name}: arm joint {name!r} has no joint actuator")
+        servos.append(driven[name])
+    return servos
+
+
 def _table_scene(model: mujoco.MjModel, robot: RobotModel, position: np.ndarray, rotation: np.ndarray) -> TableScene:
     ids = lambda kind, name: mujoco.mj_name2id(model, kind, name)  # noqa: E731
     joint = lambda name: ids(mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
-    motor_names = tuple(n.removeprefix(HAND_PREFIX) for n in robot.actuator_names if n.startswith(HAND_PREFIX))
+    arm_joints = robot.chain_joints(robot.palm_site)
+    arm_servos = _arm_servos(robot)
+    hand_actuators = [n for a, n in enumerate(robot.actuator_names) if a not in arm_servos]
+    motor_names = tuple(n.removeprefix(robot.hand_prefix) for n in hand_actuators)
     object_body = ids(mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
     object_joint = int(model.body_jntadr[object_body])
     root = ids(mujoco.mjtObj.mjOBJ_BODY, robot.root_body)
@@ -177,15 +189,16 @@ def _table_scene(model: mujoco.MjModel, robot: RobotModel, position: np.ndarray,
     return TableScene(
         model=model,
         robot=robot,
-        arm_qpos=np.array([model.jnt_qposadr[joint(n)] for n in ARM_JOINTS]),
-        arm_dof=np.array([model.jnt_dofadr[joint(n)] for n in ARM_JOINTS]),
-        arm_servos=np.array([ids(mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in ARM_JOINTS]),
-        arm_feedforward=np.array([ids(mujoco.mjtObj.mjOBJ_ACTUATOR, n + FEEDFORWARD_SUFFIX) for n in ARM_JOINTS]),
-        hand_servos=np.array([ids(mujoco.mjtObj.mjOBJ_ACTUATOR, HAND_PREFIX + n) for n in motor_names]),
+        arm_joints=arm_joints,
+        arm_qpos=np.array([model.jnt_qposadr[joint(n)] for n in arm_joints]),
+        arm_dof=np.array([model.jnt_dofadr[joint(n)] for n in arm_joints]),
+        arm_servos=np.array([ids(mujoco.mjtObj.mjOBJ_ACTUATOR, robot.actuator_names[a]) for a in arm_servos]),
+        arm_feedforward=np.array([ids(mujoco.mjtObj.mjOBJ_ACTUATOR, n + FEEDFORWARD_SUFFIX) for n in arm_joints]),
+        hand_servos=np.array([ids(mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in hand_actuators]),
         motor_names=motor_names,
-        posture_motors=tuple(n.removeprefix(HAND_PREFIX) for n in robot.posture_actuators
-                             if n.startswith(HAND_PREFIX)),
-        hand_qpos=np.array([model.jnt_qposadr[joint(n)] for n in robot.joint_names[len(ARM_JOINTS):]]),
+        posture_motors=tuple(n.removeprefix(robot.hand_prefix) for n in robot.posture_actuators
+                             if n in hand_actuators),
+        hand_qpos=np.array([model.jnt_qposadr[joint(n)] for n in robot.joint_names if n not in arm_joints]),
         palm_site=ids(mujoco.mjtObj.mjOBJ_SITE, robot.palm_site),
         object_body=object_body,
         object_qpos=int(model.jnt_qposadr[object_joint]),

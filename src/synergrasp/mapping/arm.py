@@ -7,8 +7,8 @@ joint 2).
 
 Retargeting (the task both methods solve). The human arm is carried over segment by segment: the robot elbow lies
 along the human upper-arm direction at the robot's upper-arm length, the robot wrist along the human forearm
-direction at the robot's forearm length, and the robot palm follows the human palm's orientation (hand mapping's
-R_SVHPALM_HUMANPALM) at the robot's own wrist-to-palm offset. The object is placed where the retargeted palm grasps
+direction at the robot's forearm length, and the robot palm follows the human palm's orientation (the hand mapping's
+R_robotpalm_humanpalm) at the robot's own wrist-to-palm offset. The object is placed where the retargeted palm grasps
 it at the end of the reach (T_base_object = T_base_palm T_object_palm^-1): the robot that copies the human posture
 grasps the object, as a teleoperator with visual feedback would make it. That palm pose is the direct mapping's
 final target and the reference for both methods' palm pose errors; the retargeted elbow and swivel angle are the

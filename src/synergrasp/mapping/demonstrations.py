@@ -1,7 +1,7 @@
 """The whole mapping of a demonstration folder onto a robot hand and arm: the robot grasp database of paper 1.
 
 :func:`map_demonstrations` reads ``hand_demonstrations.h5`` and the MVNX files it names, maps the fingertips onto the
-hand (motor CLIK), puts the robot palm where the human palm was (axes by ``R_SVHPALM_HUMANPALM``), turns the palm
+hand (motor CLIK), puts the robot palm where the human palm was (axes by the two hands' ``palm_axes``), turns the palm
 of a sphere or cylinder grasp about the object's axis to its group's mean azimuth (:func:`canonical_azimuth`), places
 each mapped grasp on its object (:mod:`synergrasp.mapping.placement`: the robot hand finds its own contact and the
 grasp is tested in MuJoCo), computes the SVH motor synergies by PCA of the placed grasps that hold and the CLIK in
@@ -23,7 +23,7 @@ from synergrasp.io.demonstration import read_hand_recording
 from synergrasp.io.recording import HandRecording
 from synergrasp.io.robot_grasps import RobotGrasps
 from synergrasp.mapping.arm import ArmMapping, arm_geometry, human_motion, instrumented_arm, map_arm
-from synergrasp.mapping.hand import (R_SVHPALM_HUMANPALM, digit_reach, fingertip_clik, hand_geometry, scale_fingertips,
+from synergrasp.mapping.hand import (digit_reach, fingertip_clik, hand_geometry, palm_to_palm, scale_fingertips,
                                      synergy_clik)
 from synergrasp.mapping.placement import place_grasps
 from synergrasp.progress import ProgressCallback
@@ -66,8 +66,8 @@ def canonical_azimuth(family: tuple[str, ...], grasp_type: tuple[str, ...], posi
     return position, rotation
 
 
-def _map_arms(directory: Path, recording: HandRecording, robot_hand: RobotModel, robot_arm: RobotModel
-              ) -> tuple[ArmMapping, ArmMapping, np.ndarray]:
+def _map_arms(directory: Path, recording: HandRecording, robot_hand: RobotModel, robot_arm: RobotModel,
+              R_robot_human: np.ndarray) -> tuple[ArmMapping, ArmMapping, np.ndarray]:
     """Both arm mappings of every demonstration's MVNX reach (:func:`synergrasp.mapping.arm.map_arm`)."""
     mvnx = []
     for name in recording.arm_recording:
@@ -76,7 +76,7 @@ def _map_arms(directory: Path, recording: HandRecording, robot_hand: RobotModel,
         mvnx.append(read_mvnx(directory / name))
     palm_site = site_poses(robot_hand, np.zeros(robot_hand.nj), [robot_hand.palm_site])
     geometry = arm_geometry(robot_arm, (palm_site.position[0], palm_site.rotation[0]))  # hand base = flange frame
-    motion = human_motion(mvnx, recording.hand_length, R_SVHPALM_HUMANPALM, geometry)
+    motion = human_motion(mvnx, recording.hand_length, R_robot_human, geometry)
     return map_arm(robot_arm, motion, geometry)
 
 
@@ -91,25 +91,26 @@ def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str
         raise FileFormatError(f"arm {arm!r} has {robot_arm.nj} joints; the mapping needs a 7-joint arm")
     n = len(recording)
     robot_geometry = hand_geometry(robot_hand)
+    humans = {float(hl): human_hand_model(float(hl)) for hl in np.unique(recording.hand_length)}
+    R_robot_human = palm_to_palm(robot_hand, next(iter(humans.values())))  # one sidecar for every hand length
     # hand: human fingertips into the human palm frame, scaled, solved on the robot
     R_palm = quat_to_matrix(recording.palm_quaternion)
     tips_palm = np.einsum("bji,bkj->bki", R_palm, recording.fingertips - recording.palm_position[:, None])
     targets = np.empty((n, 5, 3))
-    for hl in np.unique(recording.hand_length):
+    for hl, human in humans.items():
         rows = recording.hand_length == hl
-        human = hand_geometry(human_hand_model(float(hl)))
-        targets[rows] = scale_fingertips(tips_palm[rows], human, robot_geometry, R_SVHPALM_HUMANPALM)
+        targets[rows] = scale_fingertips(tips_palm[rows], hand_geometry(human), robot_geometry, R_robot_human)
     reach_distance, _ = digit_reach(robot_hand, targets)
     motors_fit = fingertip_clik(robot_hand, targets)
     order = robot_hand.actuator_coordinates
     # the robot palm in the object frame, turned to its group's azimuth, then the grasp placed on the object
-    mapped_R = R_palm @ R_SVHPALM_HUMANPALM.T
+    mapped_R = R_palm @ R_robot_human.T
     mapped_p, mapped_R = canonical_azimuth(recording.object_family, recording.grasp_type, recording.palm_position,
                                            mapped_R)
     # The arm mapping does not depend on the placement: it runs in a thread of this process while the placement's
     # worker processes run (this process only waits for them).
     with ThreadPoolExecutor(max_workers=1) as thread:
-        arm_mapping = thread.submit(_map_arms, directory, recording, robot_hand, robot_arm)
+        arm_mapping = thread.submit(_map_arms, directory, recording, robot_hand, robot_arm, R_robot_human)
         placed = place_grasps(hand, recording.object_spec, mapped_p, mapped_R, motors_fit.actuated,
                               groups=tuple(f"{f}/{t}" for f, t in zip(recording.object_family, recording.grasp_type)),
                               workers=workers, progress=progress)

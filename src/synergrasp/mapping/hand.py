@@ -1,7 +1,8 @@
 """Human-to-robot hand mapping: fingertip CLIK on the robot hand through its motor coupling, and in synergy space.
 
 Frames: the human palm frame (+x radial, +y distal, +z palmar, see ``human_hand``) maps onto the robot palm site
-frame by ``R_robotpalm_humanpalm`` (for the SVH palm site: +x distal, +y ulnar, +z palmar). Each human fingertip is
+frame by ``R_robotpalm_humanpalm`` (:func:`palm_to_palm`, from the sidecars' ``palm_axes``; for the SVH palm site:
++x distal, +y ulnar, +z palmar). Each human fingertip is
 taken relative to its digit's base (MCP; thumb: CMC, on the SVH the thumb flexion joint), scaled by the robot/human ratio of that digit's length (base to
 tip, straight digit, q = 0), and added to the robot digit's base. Targets are solved in the robot's root frame.
 """
@@ -24,8 +25,16 @@ few mm puts targets of the two-motor digits slightly off their flexion plane).""
 
 _GRID = {1: 200, 2: 40, 3: 16}  # grid points per motor axis by a digit's motor count (workspace search)
 
-R_SVHPALM_HUMANPALM = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-"""Human palm axes (columns: radial, distal, palmar) in the SVH palm site frame (+x distal, +y ulnar, +z palmar)."""
+
+
+def palm_to_palm(robot: RobotModel, human: RobotModel) -> np.ndarray:
+    """R_robotpalm_humanpalm (3, 3): the human palm site's axes in the robot palm site frame, from both sidecars'
+    ``palm_axes`` (the anatomical palm axes in each palm site frame)."""
+    for model in (robot, human):
+        if model.palm_axes is None:
+            raise ModelError(f"{model.name}: the fingertip mapping needs the anatomical palm axes; its sidecar names "
+                             "no palm_axes")
+    return robot.palm_axes @ human.palm_axes.T
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,11 @@ Sidecar keys (all optional for a user hand)::
     clutch_couplings = ["f1_clutch"]  # hands: joint equalities a clutch releases (the Barrett TorqueSwitch)
     digit_bases = ["thumb_base", ...] # hands: the body at the base of each fingertip's digit (fingertip mapping)
     opposition_actuator = "thumb_opp" # hands: the actuator that opposes the thumb (the placement tries values)
+    palm_axes = [[0, 1, 0], ...]      # hands: the anatomical palm axes (columns: radial, distal, palmar) in the
+                                      #   palm site frame, 3 rows (fingertip mapping from a human hand)
+    home = { a2 = -0.5, a4 = 1.4 }    # the home posture [rad or m] by joint name (default: the MJCF keyframe
+                                      #   "home", else qpos0; joints not named keep that default)
+    hand_prefix = "svh_"              # arm_hand: the prefix <attach> gave the hand's names
 """
 
 from __future__ import annotations
@@ -58,6 +63,9 @@ _SIDECAR_KEYS = {
     "clutch_couplings",
     "digit_bases",
     "opposition_actuator",
+    "palm_axes",
+    "home",
+    "hand_prefix",
 }
 
 
@@ -130,6 +138,10 @@ class RobotModel:
         digit_bases: hands: the body at the base of each digit, in ``fingertip_sites`` order (the fingertip mapping
             scales each digit about its base); () when the sidecar names none.
         opposition_actuator: hands: the actuator that turns the thumb into opposition, or None.
+        palm_axes: hands: (3, 3) the anatomical palm axes (columns: radial, distal, palmar) in the palm site frame,
+            or None when the sidecar does not say (the fingertip mapping needs them).
+        home: (nj,) the home posture [rad or m], within the joint limits.
+        hand_prefix: arm_hand: the prefix of the hand's names in the combined model ("" for none).
     """
 
     name: str
@@ -157,6 +169,9 @@ class RobotModel:
     clutch_couplings: tuple[str, ...] = ()
     digit_bases: tuple[str, ...] = ()
     opposition_actuator: str | None = None
+    palm_axes: np.ndarray | None = field(default=None, repr=False)
+    home: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]  (always set by compile_model)
+    hand_prefix: str = ""
 
     @property
     def nj(self) -> int:
@@ -211,6 +226,12 @@ class RobotModel:
             return self.tree.site_names.index(name)
         except ValueError:
             raise NotFoundError("site", name, self.tree.site_names) from None
+
+    def chain_joints(self, site: str) -> tuple[str, ...]:
+        """Names of the joints that move site ``site`` (those of its body and the body's ancestors), in joint order:
+        for an arm with a hand, the arm's joints are the chain of the palm site."""
+        ancestors = self.tree.body_ancestors[int(self.tree.site_body[self.site_index(site)])]
+        return tuple(n for n, body in zip(self.joint_names, self.tree.joint_body) if int(body) in ancestors)
 
     def joints_from_actuated(self, actuated: np.ndarray) -> np.ndarray:
         """Joint configurations (batch, nj) [rad] from actuated coordinates (batch, na) (or (na,) -> (nj,))."""
@@ -440,6 +461,17 @@ def compile_model(
     if digit_bases and len(digit_bases) != len(fingertips):
         raise ModelError(f"{name}: sidecar digit_bases must name one body per fingertip site ({len(fingertips)}); "
                          f"got {len(digit_bases)}")
+    palm_axes = meta.get("palm_axes")
+    if palm_axes is not None:
+        palm_axes = np.asarray(palm_axes, dtype=np.float64)
+        if (palm_axes.shape != (3, 3) or not np.allclose(palm_axes.T @ palm_axes, np.eye(3), atol=1e-9)
+                or np.linalg.det(palm_axes) < 0):
+            raise ModelError(f"{name}: sidecar palm_axes must be 3 rows of a rotation matrix; got {meta['palm_axes']!r}")
+        palm_axes = _readonly(palm_axes)
+    home = _home(meta.get("home", {}), m, name, joint_ids, lower, upper)
+    hand_prefix = meta.get("hand_prefix", "")
+    if not isinstance(hand_prefix, str):
+        raise ModelError(f"{name}: sidecar hand_prefix must be a string; got {hand_prefix!r}")
     backdrivable = meta.get("backdrivable", True)
     if not isinstance(backdrivable, bool):
         raise ModelError(f"{name}: sidecar backdrivable must be true or false; got {backdrivable!r}")
@@ -469,7 +501,31 @@ def compile_model(
         clutch_couplings=clutches,
         digit_bases=digit_bases,
         opposition_actuator=opposition[0] if opposition else None,
+        palm_axes=palm_axes,
+        home=home,
+        hand_prefix=hand_prefix,
     )
+
+
+def _home(named: object, m: mujoco.MjModel, name: str, joint_ids: list[int], lower: np.ndarray, upper: np.ndarray
+          ) -> np.ndarray:
+    """(nj,) the home posture: the sidecar's values by joint name over the MJCF keyframe "home" (else qpos0, which
+    may lie outside a joint's range: clipped into it)."""
+    key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
+    qpos = m.key_qpos[key] if key >= 0 else m.qpos0
+    home = np.clip([qpos[m.jnt_qposadr[j]] for j in joint_ids], lower, upper)
+    if not isinstance(named, dict):
+        raise ModelError(f"{name}: sidecar home must be a table of joint = value; got {named!r}")
+    names = [_name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joint_ids]
+    for joint, value in named.items():
+        if joint not in names:
+            raise NotFoundError("joint", joint, names)
+        k = names.index(joint)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not lower[k] <= value <= upper[k]:
+            raise ModelError(f"{name}: sidecar home {joint} must be a number within the joint range "
+                             f"[{lower[k]:g}, {upper[k]:g}]; got {value!r}")
+        home[k] = value
+    return _readonly(home)
 
 
 def _names_of(meta: dict, key: str, m: mujoco.MjModel, kind: mujoco.mjtObj, label: str, count: int) -> tuple[str, ...]:
