@@ -17,9 +17,10 @@ import pytest
 from synergrasp.errors import InvalidParameterError, NotFoundError
 from synergrasp.objects import Box, get_object
 from synergrasp.robots import load_robot
-from synergrasp.sim.execute import ExecutionOptions, closing_mask, execute_grasp
-from synergrasp.sim.scene import DEFAULT_DENSITY, DEFAULT_FRICTION, DEFAULT_TIMESTEP, physics_scene
-from synergrasp.sim.validate import GRAVITY_DIRECTIONS, GraspTester, ValidationOptions, validate_grasps
+from synergrasp.sim.execute import closing_mask, execute_grasp
+from synergrasp.sim.options import DEFAULT_DENSITY, DEFAULT_FRICTION, DEFAULT_TIMESTEP, ExecutionOptions, ValidationOptions
+from synergrasp.sim.scene import physics_scene
+from synergrasp.sim.validate import GRAVITY_DIRECTIONS, GraspTester, validate_grasps
 from model_checks import palm_height
 
 RADIUS = 0.03

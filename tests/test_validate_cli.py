@@ -14,7 +14,8 @@ from synergrasp.grasp.record import GraspSet
 from synergrasp.io import read_grasps, write_grasps
 from synergrasp.objects import get_object
 from synergrasp.robots import load_robot
-from synergrasp.sim.execute import ExecutionOptions, execute_grasp
+from synergrasp.sim.execute import execute_grasp
+from synergrasp.sim.options import ExecutionOptions
 from synergrasp.sim.render import BORDER, FAILURE_RGB, SUCCESS_RGB, render_grasp_grid, tile_images
 from synergrasp.sim.scene import physics_scene
 

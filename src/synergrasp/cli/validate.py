@@ -10,6 +10,9 @@ from synergrasp.cli.output import progress, print_json
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    from synergrasp.sim.options import ValidationOptions  # no MuJoCo: the defaults the help quotes
+
+    defaults = ValidationOptions()
     parser = subparsers.add_parser(
         "validate",
         help="execute grasps in MuJoCo and test them under gravity; write the success column",
@@ -26,12 +29,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     parser.add_argument("--hand", help="built-in hand name or MJCF path (default: the file's hand)")
     parser.add_argument("--object", help="built-in object, spec or mesh path (default: the file's object)")
-    parser.add_argument("--friction", type=float, help="object friction coefficient (default 0.5)")
-    parser.add_argument("--mass", type=float, help="object mass [kg] (default: from density 500 kg/m^3)")
-    parser.add_argument("--condim", type=int, choices=(3, 4, 6), help="contact dimensionality (default 4)")
-    parser.add_argument("--test-time", type=float, help="seconds of gravity per direction (default 1)")
-    parser.add_argument("--max-translation", type=float, help="allowed object displacement [m] (default 0.02)")
-    parser.add_argument("--max-rotation", type=float, help="allowed object rotation [deg] (default 15)")
+    parser.add_argument("--friction", type=float, help=f"object friction coefficient (default {defaults.friction:g})")
+    parser.add_argument("--mass", type=float, help=f"object mass [kg] (default: from density {defaults.density:g} kg/m^3)")
+    parser.add_argument("--condim", type=int, choices=(3, 4, 6), help=f"contact dimensionality (default {defaults.condim})")
+    parser.add_argument("--test-time", type=float, help=f"seconds of gravity per direction (default {defaults.test_time:g})")
+    parser.add_argument("--max-translation", type=float, help=f"allowed object displacement [m] (default {defaults.max_translation:g})")
+    parser.add_argument("--max-rotation", type=float, help=f"allowed object rotation [deg] (default {np.rad2deg(defaults.max_rotation):g})")
     parser.add_argument("--no-hold", action="store_true",
                         help="leave the object free while the hand approaches and closes (default: held at its "
                         "start pose, as by a support, and released to settle before the test)")
@@ -40,8 +43,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _options(args: argparse.Namespace):
-    from synergrasp.sim.execute import ExecutionOptions
-    from synergrasp.sim.validate import ValidationOptions
+    from synergrasp.sim.options import ExecutionOptions, ValidationOptions
 
     given = {
         "friction": args.friction,

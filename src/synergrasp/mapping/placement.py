@@ -44,7 +44,8 @@ from synergrasp.objects import GraspObject, parse_spec
 from synergrasp.parallel import run_tasks
 from synergrasp.progress import ProgressCallback
 from synergrasp.robots import RobotModel, load_robot, site_poses
-from synergrasp.sim.validate import GraspTester, ValidationOptions
+from synergrasp.sim.options import ValidationOptions
+from synergrasp.sim.validate import GraspTester
 
 DEFAULT_SHIFTS = (0.0, 0.015, 0.03, 0.045)
 """[m] proximal moves of the palm along its distal axis tried for each grasp."""

@@ -37,56 +37,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from synergrasp._validation import check_int, check_positive
 from synergrasp.robots.kinematics import site_poses
+from synergrasp.sim.options import ExecutionOptions
 from synergrasp.sim.scene import PhysicsScene
 
 
-@dataclass(frozen=True)
-class ExecutionOptions:
-    """How a grasp is executed (see the module docstring).
-
-    Attributes:
-        retreat: back-off of the pre-grasp along the approach axis [m].
-        opening: opening of each closing actuator at the pre-grasp [rad].
-        closing: servo target beyond the grasp's value of each closing actuator [rad].
-        approach_time: duration of the straight-line approach [s].
-        close_time: duration of the closing [s].
-        ramp_fraction: the servo targets move linearly from the pre-grasp to the closing targets over this
-            fraction of ``close_time`` (a speed-limited closing: fingers meet the object slowly), then hold.
-        settle_time: duration with the final targets held, after closing [s].
-        check_interval: time between TorqueSwitch checks [s].
-        switch_effort: fraction of the torque limit at which a proximal servo counts as saturated.
-        switch_speed: proximal joint speed below which a saturated finger counts as blocked [rad/s].
-        switch_checks: consecutive blocked checks before the clutch releases.
-        hold_object: the object is held at its start pose (the scene's :data:`~synergrasp.sim.scene.OBJECT_HOLD`
-            weld, a support like the table under a real object) during the approach and the closing, and released
-            for the settle; False leaves it free throughout (the first fingers to touch it push it away).
-        lock: after the settle, hold every hand joint where it is (a non-backdrivable drive; the contacts keep
-            their preload under load); None: for a hand whose sidecar says ``backdrivable = false``.
-    """
-
-    retreat: float = 0.02
-    opening: float = 0.2
-    closing: float = 0.3
-    approach_time: float = 0.2
-    close_time: float = 0.6
-    settle_time: float = 0.2
-    ramp_fraction: float = 0.75
-    check_interval: float = 0.01
-    switch_effort: float = 0.9
-    switch_speed: float = 0.05
-    switch_checks: int = 3
-    hold_object: bool = True
-    lock: bool | None = None
-
-    def __post_init__(self) -> None:
-        for name in ("retreat", "opening", "closing", "approach_time", "close_time", "settle_time", "switch_speed"):
-            check_positive(name, getattr(self, name), allow_zero=True)
-        check_positive("check_interval", self.check_interval)
-        check_positive("switch_effort", self.switch_effort)
-        check_positive("ramp_fraction", self.ramp_fraction)
-        check_int("switch_checks", self.switch_checks, minimum=1)
 
 
 @dataclass(frozen=True)

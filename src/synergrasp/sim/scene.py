@@ -20,14 +20,14 @@ from synergrasp.errors import ModelError, NotFoundError
 from synergrasp.objects.base import GraspObject
 from synergrasp.objects.mujoco_geometry import GeomRecord
 from synergrasp.robots.model import RobotModel, body_descends_from
+from synergrasp.sim.options import (DEFAULT_CONDIM, DEFAULT_DENSITY, DEFAULT_FRICTION, DEFAULT_NOSLIP_ITERATIONS,
+                                    DEFAULT_TIMESTEP)
 from synergrasp.spatial import matrix_to_quat
 
 OBJECT_BODY = "object"
 """Name of the object's body in every scene."""
 
 OBJECT_RGBA = (0.85, 0.45, 0.25, 1.0)
-DEFAULT_FRICTION = 0.5
-"""Coulomb friction of the object's geoms (MuJoCo combines geom frictions by their maximum)."""
 
 _GEOM_TYPES = {
     "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
@@ -194,19 +194,6 @@ BASE_WELD = "hand_base_weld"
 OBJECT_HOLD = "object_hold"
 """Name of the 6-D weld equality between the world and a free object, inactive unless an execution holds the object
 at its start pose (a support, as the table under a real object) while the hand approaches and closes."""
-
-DEFAULT_DENSITY = 500.0
-"""Object density of physics scenes [kg/m^3] (a light plastic or wood part: a 6 cm sphere weighs 57 g)."""
-
-DEFAULT_CONDIM = 4
-"""Contact dimensionality of the object in physics scenes: sliding friction plus torsional friction."""
-
-DEFAULT_TIMESTEP = 0.002
-"""Physics time step [s]."""
-
-DEFAULT_NOSLIP_ITERATIONS = 10
-"""Iterations of MuJoCo's no-slip solver in physics scenes: without it, soft contacts creep tangentially under a
-steady load even inside the friction cone (a held object slides slowly out of the hand)."""
 
 JOINT_LOCK_PREFIX = "lock_"
 """Prefix of the inactive joint equalities (joint = constant) that lock each hand joint in a physics scene."""

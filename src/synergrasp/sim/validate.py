@@ -20,72 +20,26 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, fields, replace
 
 import mujoco
 import numpy as np
 
-from synergrasp._validation import as_grasp_batch, check_int, check_positive
+from synergrasp._validation import as_grasp_batch, check_int
 from synergrasp.errors import InvalidParameterError
 from synergrasp.grasp.record import GraspSet
 from synergrasp.objects.base import GraspObject
 from synergrasp.parallel import run_tasks
 from synergrasp.robots.model import RobotModel
-from synergrasp.sim.execute import Execution, ExecutionOptions, execute_grasp
-from synergrasp.sim.scene import (
-    DEFAULT_CONDIM,
-    DEFAULT_DENSITY,
-    DEFAULT_FRICTION,
-    DEFAULT_NOSLIP_ITERATIONS,
-    PhysicsScene,
-    contacts_between,
-    physics_scene,
-)
+from synergrasp.sim.execute import Execution, execute_grasp
+from synergrasp.sim.options import ValidationOptions
+from synergrasp.sim.scene import PhysicsScene, contacts_between, physics_scene
 from synergrasp.spatial import rotation_angle
 
 GRAVITY_DIRECTIONS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
 """(6, 3) unit directions of the gravity test, in the object frame: +x, -x, +y, -y, +z, -z."""
 
 
-@dataclass(frozen=True)
-class ValidationOptions:
-    """Physics and test settings of :func:`validate_grasps`.
-
-    Attributes:
-        friction: the object's Coulomb friction coefficient.
-        density: the object's density [kg/m^3] (ignored when ``mass`` is given).
-        mass: the object's mass [kg], or None to take it from ``density``.
-        condim: contact dimensionality (3, 4 or 6).
-        noslip_iterations: iterations of MuJoCo's no-slip solver (0: off).
-        gravity: magnitude of the test gravity [m/s^2].
-        test_time: duration of each gravity direction [s].
-        check_interval: time between pose checks [s].
-        max_translation: largest allowed displacement of the object relative to the hand [m].
-        max_rotation: largest allowed rotation of the object relative to the hand [rad].
-        stop_at_failure: skip the remaining directions once one fails (they count as not held).
-        max_start_penetration: a grasp whose hand geoms penetrate the object deeper than this [m] at the grasp
-            pose itself fails without being run (MuJoCo would trap or eject the object: no physical meaning).
-        execution: how the grasp is executed before the test.
-    """
-
-    friction: float = DEFAULT_FRICTION
-    density: float = DEFAULT_DENSITY
-    mass: float | None = None
-    condim: int = DEFAULT_CONDIM
-    noslip_iterations: int = DEFAULT_NOSLIP_ITERATIONS
-    gravity: float = 9.81
-    test_time: float = 1.0
-    check_interval: float = 0.05
-    max_translation: float = 0.02
-    max_rotation: float = float(np.deg2rad(15.0))
-    stop_at_failure: bool = True
-    max_start_penetration: float = 0.005
-    execution: ExecutionOptions = field(default_factory=ExecutionOptions)
-
-    def __post_init__(self) -> None:
-        for name in ("gravity", "test_time", "check_interval", "max_translation", "max_rotation",
-                     "max_start_penetration"):
-            check_positive(name, getattr(self, name))
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,116 @@
+"""The options of a physics run and their defaults, apart from MuJoCo: what the commands' help and the report text
+quote (loading this module loads no MuJoCo). :mod:`synergrasp.sim.scene` builds the scenes,
+:mod:`synergrasp.sim.execute` executes a grasp with :class:`ExecutionOptions`, :mod:`synergrasp.sim.validate`
+tests it with :class:`ValidationOptions`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from synergrasp._validation import check_int, check_positive
+
+DEFAULT_FRICTION = 0.5
+"""Coulomb friction of the object's geoms (MuJoCo combines geom frictions by their maximum)."""
+
+DEFAULT_DENSITY = 500.0
+"""Object density of physics scenes [kg/m^3] (a light plastic or wood part: a 6 cm sphere weighs 57 g)."""
+
+DEFAULT_CONDIM = 4
+"""Contact dimensionality of the object in physics scenes: sliding friction plus torsional friction."""
+
+DEFAULT_TIMESTEP = 0.002
+"""Physics time step [s]."""
+
+DEFAULT_NOSLIP_ITERATIONS = 10
+"""Iterations of MuJoCo's no-slip solver in physics scenes: without it, soft contacts creep tangentially under a
+steady load even inside the friction cone (a held object slides slowly out of the hand)."""
+
+
+@dataclass(frozen=True)
+class ExecutionOptions:
+    """How a grasp is executed (see the module docstring).
+
+    Attributes:
+        retreat: back-off of the pre-grasp along the approach axis [m].
+        opening: opening of each closing actuator at the pre-grasp [rad].
+        closing: servo target beyond the grasp's value of each closing actuator [rad].
+        approach_time: duration of the straight-line approach [s].
+        close_time: duration of the closing [s].
+        ramp_fraction: the servo targets move linearly from the pre-grasp to the closing targets over this
+            fraction of ``close_time`` (a speed-limited closing: fingers meet the object slowly), then hold.
+        settle_time: duration with the final targets held, after closing [s].
+        check_interval: time between TorqueSwitch checks [s].
+        switch_effort: fraction of the torque limit at which a proximal servo counts as saturated.
+        switch_speed: proximal joint speed below which a saturated finger counts as blocked [rad/s].
+        switch_checks: consecutive blocked checks before the clutch releases.
+        hold_object: the object is held at its start pose (the scene's :data:`~synergrasp.sim.scene.OBJECT_HOLD`
+            weld, a support like the table under a real object) during the approach and the closing, and released
+            for the settle; False leaves it free throughout (the first fingers to touch it push it away).
+        lock: after the settle, hold every hand joint where it is (a non-backdrivable drive; the contacts keep
+            their preload under load); None: for a hand whose sidecar says ``backdrivable = false``.
+    """
+
+    retreat: float = 0.02
+    opening: float = 0.2
+    closing: float = 0.3
+    approach_time: float = 0.2
+    close_time: float = 0.6
+    settle_time: float = 0.2
+    ramp_fraction: float = 0.75
+    check_interval: float = 0.01
+    switch_effort: float = 0.9
+    switch_speed: float = 0.05
+    switch_checks: int = 3
+    hold_object: bool = True
+    lock: bool | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("retreat", "opening", "closing", "approach_time", "close_time", "settle_time", "switch_speed"):
+            check_positive(name, getattr(self, name), allow_zero=True)
+        check_positive("check_interval", self.check_interval)
+        check_positive("switch_effort", self.switch_effort)
+        check_positive("ramp_fraction", self.ramp_fraction)
+        check_int("switch_checks", self.switch_checks, minimum=1)
+
+
+@dataclass(frozen=True)
+class ValidationOptions:
+    """Physics and test settings of :func:`validate_grasps`.
+
+    Attributes:
+        friction: the object's Coulomb friction coefficient.
+        density: the object's density [kg/m^3] (ignored when ``mass`` is given).
+        mass: the object's mass [kg], or None to take it from ``density``.
+        condim: contact dimensionality (3, 4 or 6).
+        noslip_iterations: iterations of MuJoCo's no-slip solver (0: off).
+        gravity: magnitude of the test gravity [m/s^2].
+        test_time: duration of each gravity direction [s].
+        check_interval: time between pose checks [s].
+        max_translation: largest allowed displacement of the object relative to the hand [m].
+        max_rotation: largest allowed rotation of the object relative to the hand [rad].
+        stop_at_failure: skip the remaining directions once one fails (they count as not held).
+        max_start_penetration: a grasp whose hand geoms penetrate the object deeper than this [m] at the grasp
+            pose itself fails without being run (MuJoCo would trap or eject the object: no physical meaning).
+        execution: how the grasp is executed before the test.
+    """
+
+    friction: float = DEFAULT_FRICTION
+    density: float = DEFAULT_DENSITY
+    mass: float | None = None
+    condim: int = DEFAULT_CONDIM
+    noslip_iterations: int = DEFAULT_NOSLIP_ITERATIONS
+    gravity: float = 9.81
+    test_time: float = 1.0
+    check_interval: float = 0.05
+    max_translation: float = 0.02
+    max_rotation: float = float(np.deg2rad(15.0))
+    stop_at_failure: bool = True
+    max_start_penetration: float = 0.005
+    execution: ExecutionOptions = field(default_factory=ExecutionOptions)
+
+    def __post_init__(self) -> None:
+        for name in ("gravity", "test_time", "check_interval", "max_translation", "max_rotation",
+                     "max_start_penetration"):
+            check_positive(name, getattr(self, name))
