@@ -14,13 +14,9 @@ from synergrasp.cli import main
 from synergrasp.grasp.contacts import evaluate_grasps
 from synergrasp.grasp.record import GraspSet
 from synergrasp.graspable import initial_poses, synthesis_metrics
-from synergrasp.graspable.service import (
-    learn_grasp_model,
-    model_from_data,
-    object_center,
-    palm_frame,
-    tolerances_from_attrs,
-)
+from synergrasp.graspable.files import model_from_data
+from synergrasp.graspable.learning import learn_grasp_model
+from synergrasp.graspable.synthesis_run import object_center, palm_frame, tolerances_from_attrs
 from synergrasp.graspable.toy import toy_grasp_set
 from synergrasp.io import read_grasps, read_model, write_grasps
 from synergrasp.objects import get_object
@@ -145,10 +141,7 @@ def test_evaluate_json_is_synthesis_metrics_of_the_same_protocol(files, capsys, 
     hand, obj = load_robot(HAND), get_object(OBJECT)
     approach, palm = palm_frame(hand)
     position, rotation = initial_poses(TRIALS, approach, palm, 0.4, object_center(obj), random_state=3)
-    if model_name == "synergy":
-        result = model.synthesize(position, rotation, center=object_center(obj))
-    else:
-        result = model.synthesize(position, rotation)
+    result = model.synthesize(position, rotation, center=object_center(obj))  # one call for both kinds of model
     metrics = synthesis_metrics(result, model.component_positions(), hand.joint_lower, hand.joint_upper)
     for key in ("trials", "reached", "iterations_min", "iterations_max", "kinematically_feasible"):
         assert table[key] == getattr(metrics, key)

@@ -11,15 +11,10 @@ from scipy.integrate import trapezoid
 from synergrasp.graspable import SynergyGraspModel
 from synergrasp.graspable.features import POSITION_COLUMNS
 from synergrasp.graspable import initial_poses
-from synergrasp.graspable.service import (
-    object_center,
-    palm_frame,
-    position_marginal_log_likelihood,
-    position_projection,
-    synthesize_grasps,
-)
+from synergrasp.graspable.projection import position_marginal_log_likelihood, position_projection
+from synergrasp.graspable.synthesis_run import object_center, palm_frame, synthesize_grasps
 from synergrasp.graspable.space import GraspableSpace
-from synergrasp.graspable.synthesis import AscentOptions
+from synergrasp.graspable.synthesis import AscentOptions, SynthesisOptions
 from synergrasp.graspable.toy import toy_grasp_set
 from synergrasp.objects import get_object
 from synergrasp.report import figures
@@ -94,7 +89,7 @@ def test_plot_figures_write_pngs_of_the_requested_size(fitted, tmp_path):
     approach, palm = palm_frame(hand)
     start_position, start_rotation = initial_poses(6, approach, palm, center=object_center(obj), random_state=0)
     result = model.synthesize(start_position, start_rotation, center=object_center(obj),
-                              options=AscentOptions(max_iterations=40), record_path=True)
+                              options=SynthesisOptions(AscentOptions(max_iterations=40)), record_path=True)
     drawn = {
         "fig4a": figures.grasp_positions_figure(training, surface, figsize=(4.0, 4.0)),
         "fig4b": figures.graspable_space_figure(projection, surface, figsize=(4.0, 3.0)),
@@ -120,7 +115,7 @@ def test_render_figures_write_pngs(fitted, tmp_path):
     assert png_size(path) == (round(width), round(height))
 
     run = synthesize_grasps(model, hand, obj, hand_name="barrett", object_name=OBJECT, n_trials=2,
-                            options=AscentOptions(max_iterations=20))
+                            options=SynthesisOptions(AscentOptions(max_iterations=20)))
     grid = figures.grasp_grid_figure(hand, obj, run.grasps, [0, 1], columns=2, initial=True, image_size=(64, 48))
     assert len(grid.axes) == 4
     assert png_size(figures.save_figure(grid, tmp_path / "grid.png", dpi=40))[0] == round(

@@ -15,6 +15,7 @@ from synergrasp.graspable import (
     GMRGraspModel,
     GraspableSpace,
     SynergyGraspModel,
+    SynthesisOptions,
     SynthesisResult,
     initial_poses,
     joints_within_limits,
@@ -312,7 +313,7 @@ def test_synthesis_reaches_the_threshold_from_far_starts(synergy_model, far_star
 
 
 def test_without_fallback_far_starts_still_use_log_gradient(synergy_model, far_starts):
-    result = synergy_model.synthesize(*far_starts, options=AscentOptions(min_gradient_ratio=0.0))
+    result = synergy_model.synthesize(*far_starts, options=SynthesisOptions(AscentOptions(min_gradient_ratio=0.0)))
     assert np.all(result.fallback_iterations == 0)
     assert result.reached.all()  # the log-likelihood gradient does not vanish far away
 

@@ -5,17 +5,45 @@ from __future__ import annotations
 import base64
 import json
 import re
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from synergrasp.io import read_grasps, read_model
 from synergrasp.pipeline import run_demo
+from synergrasp.pipeline.ledger import Ledger, code_version, step_key
 from synergrasp.pipeline.paper2 import Paper2Settings
 from synergrasp.progress import Console
 
 SMALL = Paper2Settings(object="sphere:diameter=0.08", positions=1, orientations=40, trials=8, validate_generated=4,
                        component_range=(1, 3), workers=1)
+
+
+def test_step_keys_change_with_settings_inputs_and_code(monkeypatch):
+    key = step_key("learn", SMALL, "abc")
+    assert key == step_key("learn", Paper2Settings(**{f: getattr(SMALL, f) for f in SMALL.__dataclass_fields__}),
+                           "abc")
+    assert len({key, step_key("learn", SMALL, "abd"), step_key("synthesize", SMALL, "abc"),
+                step_key("learn", replace(SMALL, radius=0.3), "abc")}) == 4
+    monkeypatch.setattr("synergrasp.pipeline.ledger.code_version", lambda: "another")
+    assert step_key("learn", SMALL, "abc") != key
+    assert len(code_version()) == 16
+
+
+def test_ledger_round_trip_parts_and_a_broken_file(tmp_path):
+    (tmp_path / "synth.h5").write_bytes(b"x")
+    ledger = Ledger(tmp_path)
+    assert not ledger.fresh(tmp_path / "synth.h5", "k1")
+    ledger.record(tmp_path / "synth.h5", "k1")
+    ledger.record(tmp_path / "synth.h5", "k2", part="physics")
+    again = Ledger(tmp_path)
+    assert again.fresh(tmp_path / "synth.h5", "k1") and not again.fresh(tmp_path / "synth.h5", "k2")
+    assert again.fresh(tmp_path / "synth.h5", "k2", part="physics")
+    (tmp_path / "synth.h5").unlink()
+    assert not again.fresh(tmp_path / "synth.h5", "k1")  # recorded, but the file is gone
+    (tmp_path / "steps.json").write_text("{not json")
+    assert Ledger(tmp_path).entries == {}
 
 
 @pytest.fixture(scope="module")

@@ -6,6 +6,8 @@ from __future__ import annotations
 import base64
 import json
 import re
+import shutil
+from dataclasses import replace
 
 import h5py
 import numpy as np
@@ -86,6 +88,23 @@ def test_a_second_run_keeps_every_step(run):
     assert {p: p.stat().st_mtime_ns for p in files} == before
     assert sum("kept" in line for line in lines) == 4  # demonstrate, map, networks, experiment
     assert again["paper1"]["experiment"] == metrics["paper1"]["experiment"]
+
+
+@pytest.mark.slow
+def test_a_changed_setting_recomputes_what_depends_on_it(run, tmp_path):
+    """A longer hold changes the experiment's key only: the demonstrations, the mapping and the networks are kept,
+    the experiment and its renders are made again; the workers do not count."""
+    out, _, _ = run
+    copy = tmp_path / "run"
+    shutil.copytree(out, copy)
+    kept = {name: (copy / name).stat().st_mtime_ns for name in ("robot_grasps.h5", "mnn.h5")}
+    lines: list[str] = []
+    changed = replace(TINY, reach=replace(TINY.reach, hold_time=0.4), workers=1)
+    run_demo(copy, paper=1, paper1=changed, console=Console(write=lines.append))
+    assert [line.split(":")[0] for line in lines if "kept" in line] == ["demonstrate", "map", "networks"]
+    assert {name: (copy / name).stat().st_mtime_ns for name in kept} == kept
+    assert (copy / "experiment.json").stat().st_mtime_ns > (out / "experiment.json").stat().st_mtime_ns
+    assert "at the end of the 0.4 s hold" in (copy / "report.html").read_text()
 
 
 @pytest.mark.slow

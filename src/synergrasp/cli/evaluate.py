@@ -37,13 +37,13 @@ def _cell(value: object) -> str:
 
 
 def print_evaluation(table: dict, first_rows: list[tuple[str, object]] = ()) -> None:
-    """Print ``first_rows`` and an evaluation table (:func:`synergrasp.graspable.service.evaluation_table`)."""
+    """Print ``first_rows`` and an evaluation table (:func:`synergrasp.graspable.tables.evaluation_table`)."""
     rows = [*first_rows, *table.items()]
     print_table([(name, _cell(value)) for name, value in rows], ("metric", "value"))
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
-    from synergrasp.graspable.service import evaluation_table, recheck_grasps
+    from synergrasp.graspable.tables import evaluation_table, recheck_grasps
     from synergrasp.io import read_grasps
     from synergrasp.robots import load_robot
 

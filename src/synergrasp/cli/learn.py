@@ -46,13 +46,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_learn(args: argparse.Namespace) -> int:
-    from synergrasp.graspable.service import (
-        DEFAULT_COMPONENT_RANGE,
-        PAPER_SYNERGIES,
-        learn_grasp_model,
-        learn_summary,
-        model_to_data,
-    )
+    from synergrasp.graspable.files import model_to_data
+    from synergrasp.graspable.learning import DEFAULT_COMPONENT_RANGE, PAPER_SYNERGIES, learn_grasp_model, learn_summary
     from synergrasp.io import read_grasps, write_model
 
     if args.method == "gmr" and args.synergies is not None:

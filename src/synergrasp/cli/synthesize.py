@@ -37,10 +37,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run_synthesize(args: argparse.Namespace) -> int:
     from synergrasp.cli.evaluate import print_evaluation
     from synergrasp.errors import InvalidParameterError
-    from synergrasp.graspable import AscentOptions
+    from synergrasp.graspable.files import model_from_data
     from synergrasp.graspable.protocol import PAPER_START_RADIUS
-    from synergrasp.graspable.service import (PAPER_TRIALS, evaluation_table, model_from_data, refine_run,
-                                              synthesize_grasps, tolerances_from_attrs)
+    from synergrasp.graspable.synthesis import AscentOptions, SynthesisOptions
+    from synergrasp.graspable.synthesis_run import PAPER_TRIALS, refine_run, synthesize_grasps, tolerances_from_attrs
+    from synergrasp.graspable.tables import evaluation_table
     from synergrasp.io import read_model, write_grasps
     from synergrasp.objects import get_object
     from synergrasp.robots import load_robot
@@ -51,7 +52,8 @@ def run_synthesize(args: argparse.Namespace) -> int:
         raise InvalidParameterError("The '--max-iterations' option applies to synergy models. Got a gmr model.")
     if data.method == "synergy" and args.projection_radius is not None:
         raise InvalidParameterError("The '--projection-radius' option applies to gmr models. Got a synergy model.")
-    options = AscentOptions() if args.max_iterations is None else AscentOptions(max_iterations=args.max_iterations)
+    ascent = AscentOptions() if args.max_iterations is None else AscentOptions(max_iterations=args.max_iterations)
+    options = SynthesisOptions(ascent, 0.0 if args.projection_radius is None else args.projection_radius)
     hand = load_robot(data.hand)
     obj = get_object(data.object)
     trials = PAPER_TRIALS if args.trials is None else args.trials
@@ -60,7 +62,6 @@ def run_synthesize(args: argparse.Namespace) -> int:
         run = synthesize_grasps(
             model, hand, obj, hand_name=data.hand, object_name=data.object, n_trials=trials,
             radius=PAPER_START_RADIUS if args.radius is None else args.radius, seed=args.seed, options=options,
-            projection_radius=0.0 if args.projection_radius is None else args.projection_radius,
             record_path=args.paths, on_checked=bar.update,
         )
     if args.refine:

@@ -13,7 +13,7 @@ from synergrasp.graspable.protocol import (
     synthesis_metrics,
 )
 from synergrasp.graspable.space import GraspableSpace
-from synergrasp.graspable.synthesis import AscentOptions, SynthesisResult
+from synergrasp.graspable.synthesis import AscentOptions, SynthesisOptions, SynthesisResult
 
 __all__ = [
     "AscentOptions",
@@ -23,6 +23,7 @@ __all__ = [
     "GraspableSpace",
     "SynergyGraspModel",
     "SynthesisMetrics",
+    "SynthesisOptions",
     "SynthesisResult",
     "initial_poses",
     "joint_feature_names",

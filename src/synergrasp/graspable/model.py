@@ -1,8 +1,10 @@
 """The two grasp models: paper 2's synergy graspable space, and the joint-space GMM + GMR baseline.
 
 Both learn from a grasp set given as plain arrays in the object frame: ``position`` (N, 3) [m] and ``rotation``
-(N, 3, 3) of the hand root body, ``joints`` (N, nj) [rad]; both synthesize from start poses and return a
-:class:`~synergrasp.graspable.synthesis.SynthesisResult`; both convert to and from a plain dictionary of arrays
+(N, 3, 3) of the hand root body, ``joints`` (N, nj) [rad]; both answer the same :meth:`synthesize` call (start poses,
+the object centre, :class:`~synergrasp.graspable.synthesis.SynthesisOptions`) with a
+:class:`~synergrasp.graspable.synthesis.SynthesisResult`, and say what a run records (:meth:`synthesis_attrs`,
+:meth:`start_joints`); both convert to and from a plain dictionary of arrays
 (:meth:`to_arrays`, :func:`model_from_arrays`) that the model file stores.
 """
 
@@ -13,7 +15,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from sklearn.base import BaseEstimator, clone
 
-from synergrasp._validation import as_batch, check_positive
+from synergrasp._validation import as_batch
 from synergrasp.errors import FileFormatError, InvalidParameterError
 from synergrasp.graspable.features import (
     N_POSE_FEATURES,
@@ -27,7 +29,7 @@ from synergrasp.graspable.features import (
 )
 from synergrasp.graspable.gmr import GaussianMixtureRegression
 from synergrasp.graspable.space import GraspableSpace
-from synergrasp.graspable.synthesis import AscentOptions, SynthesisResult, ascend_likelihood
+from synergrasp.graspable.synthesis import SynthesisOptions, SynthesisResult, ascend_likelihood
 from synergrasp.progress import ProgressCallback
 from synergrasp.synergy import SynergyBasis
 
@@ -60,6 +62,31 @@ class _GraspModel(BaseEstimator):
 
     def features(self, position: np.ndarray, rotation: np.ndarray, joints: np.ndarray) -> np.ndarray:
         """The model's features x (N, D), unscaled, of grasps (see :meth:`score_samples`)."""
+        raise NotImplementedError
+
+    @property
+    def n_joints_(self) -> int:
+        """Number of hand joints the fitted model synthesizes."""
+        raise NotImplementedError
+
+    @property
+    def explained_variance_ratio_(self) -> tuple[float, ...]:
+        """Variance share [-] of the hand postures each synergy explains; () for a model without synergies."""
+        return ()
+
+    def synthesize(self, init_position: np.ndarray, init_rotation: np.ndarray, *,
+                   center: np.ndarray = (0.0, 0.0, 0.0), options: SynthesisOptions = SynthesisOptions(),
+                   record_path: bool = False) -> SynthesisResult:
+        """Grasps from start poses: init_position (trials, 3) [m], init_rotation (trials, 3, 3) ``R_object_hand``;
+        center (3,) [m] the object centre; with ``record_path`` each trial's path."""
+        raise NotImplementedError
+
+    def synthesis_attrs(self, options: SynthesisOptions) -> dict[str, float | int]:
+        """The settings of ``options`` this model's synthesis uses, as grasp-file attributes."""
+        raise NotImplementedError
+
+    def start_joints(self, result: SynthesisResult) -> np.ndarray:
+        """(trials, nj) [rad] the postures the trials of ``result`` started from."""
         raise NotImplementedError
 
     def _fitted_space(self) -> GraspableSpace:
@@ -107,20 +134,29 @@ class SynergyGraspModel(_GraspModel):
         coefficients = np.atleast_2d(self._fitted_synergies().transform(joints))
         return np.concatenate([pose, _same_rows("joints", coefficients, len(pose))], axis=1)
 
+    @property
+    def n_joints_(self) -> int:
+        return int(self._fitted_synergies().n_joints_)
+
+    @property
+    def explained_variance_ratio_(self) -> tuple[float, ...]:
+        return tuple(float(v) for v in self._fitted_synergies().explained_variance_ratio_)
+
     def synthesize(
         self,
         init_position: np.ndarray,
         init_rotation: np.ndarray,
-        init_synergies: np.ndarray | None = None,
+        *,
         center: np.ndarray = (0.0, 0.0, 0.0),
-        options: AscentOptions = AscentOptions(),
+        options: SynthesisOptions = SynthesisOptions(),
         record_path: bool = False,
+        init_synergies: np.ndarray | None = None,
     ) -> SynthesisResult:
-        """Likelihood ascent from start poses (paper 2, eqs. 3-4; step rule in :mod:`.synthesis`).
+        """Likelihood ascent from start poses (paper 2, eqs. 3-4; step rule in :mod:`.synthesis`, ``options.ascent``).
 
         init_position: (trials, 3) [m]; init_rotation: (trials, 3, 3) ``R_object_hand``.
-        init_synergies: (trials, ns) [rad] start coefficients; default zeros, the mean posture.
         center: (3,) [m] the object centre, where the fallback moves the hand.
+        init_synergies: (trials, ns) [rad] start coefficients; default zeros, the mean posture.
         """
         space = self._fitted_space()
         pose = pose_features(init_position, init_rotation)
@@ -132,7 +168,7 @@ class SynergyGraspModel(_GraspModel):
             start_synergies = _same_rows("init_synergies", start_synergies, len(pose))
         centre, _ = as_batch("center", center, (3,))
         x_start = np.concatenate([pose, start_synergies], axis=1)
-        trace = ascend_likelihood(space, x_start, centre[0], options, record_path)
+        trace = ascend_likelihood(space, x_start, centre[0], options.ascent, record_path)
         rotation, position, synergies = split_features(trace.features)
         return SynthesisResult(
             position=position.copy(),
@@ -149,6 +185,13 @@ class SynergyGraspModel(_GraspModel):
             feature_names=space.feature_names_,
             path=trace.path,
         )
+
+    def synthesis_attrs(self, options: SynthesisOptions) -> dict[str, float | int]:
+        return {f"ascent_{name}": getattr(options.ascent, name) for name in options.ascent.__dataclass_fields__}
+
+    def start_joints(self, result: SynthesisResult) -> np.ndarray:
+        """The mean posture, for every trial (the ascent starts at zero synergy coefficients)."""
+        return np.repeat(self._fitted_synergies().mean_[None], result.trials, axis=0)
 
     def to_arrays(self) -> dict:
         """Plain arrays for the model file: ``method``, ``pca`` group, and the graspable space's arrays."""
@@ -225,22 +268,28 @@ class GMRGraspModel(_GraspModel):
         postures, _ = as_batch("joints", joints, (np.shape(joints)[-1],))
         return np.concatenate([pose, _same_rows("joints", postures, len(pose))], axis=1)
 
+    @property
+    def n_joints_(self) -> int:
+        return int(self._fitted_space().density_.n_features - N_POSE_FEATURES)
+
     def synthesize(
         self,
         init_position: np.ndarray,
         init_rotation: np.ndarray,
-        projection_radius: float = 0.0,
+        *,
+        center: np.ndarray = (0.0, 0.0, 0.0),
+        options: SynthesisOptions = SynthesisOptions(),
         record_path: bool = False,
     ) -> SynthesisResult:
-        """Project start poses to valid query points, then regress the joints (rules in :mod:`.gmr`).
+        """Project start poses to valid query points (``options.projection_radius``), then regress the joints
+        (rules in :mod:`.gmr`; ``center`` is not used: the projection needs no fallback).
 
-        init_position: (trials, 3) [m]; init_rotation: (trials, 3, 3) ``R_object_hand``.
-        projection_radius: Mahalanobis radius (pose marginal, model coordinates) of the projection; 0 = the
-        nearest centre. ``iterations`` is 1 for every trial; the path has 2 rows, the start (with the joints GMR
-        gives at the unprojected start pose) and the final grasp.
+        init_position: (trials, 3) [m]; init_rotation: (trials, 3, 3) ``R_object_hand``. ``iterations`` is 1
+        for every trial; the path has 2 rows, the start (with the joints GMR gives at the unprojected start pose)
+        and the final grasp.
         """
         space = self._fitted_space()
-        radius = check_positive("projection_radius", projection_radius, allow_zero=True)
+        radius = options.projection_radius
         pose = pose_features(init_position, init_rotation)
         pose_model = self._pose_to_model(pose)
         projected_model, _ = self.regression_.project(pose_model, radius)
@@ -265,6 +314,14 @@ class GMRGraspModel(_GraspModel):
             feature_names=space.feature_names_,
             path=np.stack([self._with_joints(pose), final], axis=1) if record_path else None,
         )
+
+    def synthesis_attrs(self, options: SynthesisOptions) -> dict[str, float | int]:
+        return {"projection_radius": float(options.projection_radius)}
+
+    def start_joints(self, result: SynthesisResult) -> np.ndarray:
+        """The first path row's joints (GMR's at the unprojected start), else the final joints: the baseline keeps
+        no start posture of its own."""
+        return (result.path[:, 0, N_POSE_FEATURES:] if result.path is not None else result.joints).copy()
 
     def to_arrays(self) -> dict:
         """Plain arrays for the model file: ``method`` and the graspable space's arrays."""
@@ -303,7 +360,11 @@ class GMRGraspModel(_GraspModel):
         return np.concatenate([pose, joints], axis=1)
 
 
-def model_from_arrays(arrays: Mapping) -> SynergyGraspModel | GMRGraspModel:
+GraspModel = SynergyGraspModel | GMRGraspModel
+"""Either fitted grasp model."""
+
+
+def model_from_arrays(arrays: Mapping) -> GraspModel:
     """Rebuild whichever model ``arrays["method"]`` names (``"synergy"`` or ``"gmr"``)."""
     method = str(arrays.get("method", ""))
     if method == SYNERGY_METHOD:

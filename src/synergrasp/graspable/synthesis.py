@@ -67,6 +67,21 @@ class AscentOptions:
         check_positive("min_step_ratio", self.min_step_ratio)
 
 
+@dataclass(frozen=True)
+class SynthesisOptions:
+    """How a grasp model turns start poses into grasps: each model reads its own part.
+
+    ascent: the synergy model's likelihood ascent. projection_radius: the GMR baseline's query projection,
+        a Mahalanobis radius (pose marginal, model coordinates); 0 = the nearest centre.
+    """
+
+    ascent: AscentOptions = AscentOptions()
+    projection_radius: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_positive("projection_radius", self.projection_radius, allow_zero=True)
+
+
 @dataclass(frozen=True, eq=False)
 class SynthesisResult:
     """Final grasps of a batch of synthesis trials (all in the object frame).

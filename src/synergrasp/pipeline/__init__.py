@@ -1,7 +1,8 @@
 """The ``synergrasp demo`` run: the steps in order, their outputs in one run folder, resumable.
 
-A step whose output file already exists and is complete is not run again, so an interrupted demo picks up where it
-stopped. See :func:`run_demo`; each paper's pipeline is :func:`run_paper1` (:class:`Paper1Settings`) and
+A step whose output file exists, is complete and was made with the same settings and code (the key recorded in
+``RUN/steps.json``, :mod:`synergrasp.pipeline.ledger`) is not run again, so an interrupted demo picks up where it
+stopped and a changed setting recomputes what depends on it. See :func:`run_demo`; each paper's pipeline is :func:`run_paper1` (:class:`Paper1Settings`) and
 :func:`run_paper2` (:class:`Paper2Settings`).
 """
 

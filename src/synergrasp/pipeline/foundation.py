@@ -11,16 +11,17 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from synergrasp.pipeline.ledger import Ledger, step_key
 from synergrasp.progress import Console
 from synergrasp.report.html import Section
 from synergrasp.robots import builtin_robot_names, load_robot, site_poses
 from synergrasp.sim.render import render_grasp, save_png
 
 
-def draw_once(path: Path, draw: Callable[[], object], log: Console) -> Path:
-    """Write the figure ``draw()`` returns (a matplotlib figure, or an RGB image array) to ``path`` unless that file
-    is there already (a re-run keeps it); return ``path``."""
-    if not path.exists():
+def draw_once(path: Path, draw: Callable[[], object], log: Console, ledger: Ledger, key: str) -> Path:
+    """Write the figure ``draw()`` returns (a matplotlib figure, or an RGB image array) to ``path`` unless the
+    ledger has that file made with ``key`` (the key of the data it shows); return ``path``."""
+    if not ledger.fresh(path, key):
         log(f"  figure {path.name}")
         result = draw()
         if isinstance(result, np.ndarray):
@@ -29,6 +30,7 @@ def draw_once(path: Path, draw: Callable[[], object], log: Console) -> Path:
             from synergrasp.report.figures import save_figure
 
             save_figure(result, path)
+        ledger.record(path, key)
     return path
 
 
@@ -69,16 +71,17 @@ def _closed_pose(name: str, fraction: float) -> np.ndarray:
     return robot.joints_from_actuated(actuated)
 
 
-def robots_section(figures: Path, log: Console) -> tuple[list[dict], Section]:
+def robots_section(figures: Path, log: Console, ledger: Ledger) -> tuple[list[dict], Section]:
     """Check and render every built-in robot; return the checks and the report section."""
     log("robots: compile every built-in MJCF, check batched kinematics against MuJoCo, render")
     checks = [_kinematics_check(name) for name in builtin_robot_names()]
     renders: list[tuple[Path, str, int]] = []
+    key = step_key("robots", {})
     for name, fraction in (("barrett", 0.0), ("barrett", 0.5), ("schunk_svh", 0.0), ("schunk_svh", 0.5),
                            ("human_hand", 0.4), ("kuka_lwr4_svh", 0.55)):
-        path = figures / f"robot_{name}_{int(fraction * 100)}.png"
-        if not path.exists():
-            save_png(render_grasp(load_robot(name), None, _closed_pose(name, fraction), width=480, height=360), path)
+        path = draw_once(figures / f"robot_{name}_{int(fraction * 100)}.png",
+                         lambda: render_grasp(load_robot(name), None, _closed_pose(name, fraction), width=480,
+                                              height=360), log, ledger, key)
         renders.append((path, f"{name}, actuated joints at {fraction:.0%} of their range", 300))
     table = [
         [c["robot"], c["kind"], c["joints"], c["actuated"], c["sites"], f"{c['max_site_error_m']:.1e}",

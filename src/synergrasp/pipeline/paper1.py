@@ -4,7 +4,8 @@ synergies) -> networks (the hand and arm ensembles, as ``synergrasp mnn train``)
 in MuJoCo with and without the synergy-space correction) -> figures and the comparison with the paper's numbers.
 
 Every step writes its file in the run folder (``demonstrations/``, ``robot_grasps.h5``, ``mnn.h5``,
-``experiment.json``) and is skipped when that file is already there and complete.
+``experiment.json``) and is skipped when that file is there, complete and made with the same settings and code
+(:mod:`synergrasp.pipeline.ledger`).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from synergrasp.io.demonstration import read_hand_recording
 from synergrasp.io.robot_grasps import RobotGrasps, read_robot_grasps, write_robot_grasps
 from synergrasp.mapping.demonstrations import HAND_FILE, map_demonstrations
 from synergrasp.pipeline.foundation import draw_once
+from synergrasp.pipeline.ledger import Ledger, step_key
 from synergrasp.progress import Console
 from synergrasp.report.html import Section, Table
 from synergrasp.report.paper1_figures import mapping_error_figure, network_mse_figure
@@ -85,50 +87,60 @@ class Paper1Settings:
     workers: int | None = None
 
 
-def _demonstrate(folder: Path, s: Paper1Settings, log: Console) -> tuple[str, ...]:
-    """The demonstrations' object specs, after writing the demonstrations unless they are there and complete."""
+def _demonstrate(folder: Path, s: Paper1Settings, log: Console, ledger: Ledger, key: str) -> tuple[str, ...]:
+    """The demonstrations' object specs, after writing the demonstrations unless they are there, complete and made
+    with ``key``."""
     path = folder / HAND_FILE
     expected = s.demonstrations or len(demonstration_plan(s.subjects, s.seed))
-    try:
-        recording = read_hand_recording(path)
-        if len(recording) == expected and all((folder / name).is_file() for name in recording.arm_recording):
-            log(f"demonstrate: {path} and its {len(recording)} MVNX files exist, kept")
-            return recording.object_spec
-    except FileFormatError:
-        pass
+    if ledger.fresh(path, key):
+        try:
+            recording = read_hand_recording(path)
+            if len(recording) == expected and all((folder / name).is_file() for name in recording.arm_recording):
+                log(f"demonstrate: {path} and its {len(recording)} MVNX files exist, kept")
+                return recording.object_spec
+        except FileFormatError:
+            pass
     log(f"demonstrate: {expected} synthetic demonstrations by {s.subjects} subjects into {folder}")
-    return synthesize_demonstrations(folder, s.subjects, s.seed, s.demonstrations)[1].object_spec
+    specs = synthesize_demonstrations(folder, s.subjects, s.seed, s.demonstrations)[1].object_spec
+    ledger.record(path, key)
+    return specs
 
 
-def _map(path: Path, folder: Path, specs: tuple[str, ...], workers: int | None, log: Console) -> RobotGrasps:
+def _map(path: Path, folder: Path, specs: tuple[str, ...], workers: int | None, log: Console, ledger: Ledger,
+         key: str) -> RobotGrasps:
     """The robot grasp database of the demonstrations in ``folder`` (``specs``: their objects, in order)."""
-    try:
-        grasps = read_robot_grasps(path)
-        if tuple(grasps.columns["object_spec"]) == tuple(specs):
-            log(f"map: {path} exists, kept")
-            return grasps
-    except FileFormatError:
-        pass
+    if ledger.fresh(path, key):
+        try:
+            grasps = read_robot_grasps(path)
+            if tuple(grasps.columns["object_spec"]) == tuple(specs):
+                log(f"map: {path} exists, kept")
+                return grasps
+        except FileFormatError:
+            pass
     log("map: fingertips onto the SVH (motor CLIK), grasps placed on their objects and tested in MuJoCo, synergies, "
         "synergy CLIK; reaches onto the LWR (direct and human-like)")
     with log.progress("placements", len(specs)) as bar:
         grasps = map_demonstrations(folder, workers=workers, progress=bar)
     write_robot_grasps(path, grasps)
+    ledger.record(path, key)
     return grasps
 
 
-def _networks(path: Path, grasps: RobotGrasps, s: Paper1Settings, log: Console) -> GraspNetworks:
-    try:
-        networks = read_mnn(path)
-        log(f"networks: {path} exists, kept")
-        return networks
-    except FileFormatError:
-        pass
+def _networks(path: Path, grasps: RobotGrasps, s: Paper1Settings, log: Console, ledger: Ledger,
+              key: str) -> GraspNetworks:
+    if ledger.fresh(path, key):
+        try:
+            networks = read_mnn(path)
+            log(f"networks: {path} exists, kept")
+            return networks
+        except FileFormatError:
+            pass
     log(f"networks: {s.networks} hand and {s.networks} arm networks on the {len(grasps.held())} mapped grasps that "
         "hold in physics")
     networks = train_grasp_networks(grasps, load_robot(str(grasps.attrs.get("hand", "schunk_svh"))), s.networks,
                                     held_out_fraction=s.held_out, random_state=s.seed)
     write_mnn(path, networks)
+    ledger.record(path, key)
     return networks
 
 
@@ -158,15 +170,16 @@ def _render_choice(grasps: tuple[tuple[str, str], ...], figures: Path, hold_time
 
 
 def _experiment(path: Path, networks: GraspNetworks, grasps: RobotGrasps, renders: dict[int, tuple[Path, str]],
-                s: Paper1Settings, log: Console) -> tuple[ExperimentResult, float | None]:
-    kept = _read_experiment(path, s.grasps)
+                s: Paper1Settings, log: Console, ledger: Ledger, key: str) -> tuple[ExperimentResult, float | None]:
+    kept = _read_experiment(path, s.grasps) if ledger.fresh(path, key) else None
     if kept is not None:
         log(f"experiment: {path} exists, kept")
         for index, (png, _) in renders.items():
-            if not png.exists():
+            if not ledger.fresh(png, key):
                 spec, grasp = s.grasps[index]
                 log(f"  render {png.name}")
                 run_reach(reach_scene(spec, s.reach), networks, spec, grasp, options=s.reach, render=png)
+                ledger.record(png, key)
         return kept
     log(f"experiment: {len(s.grasps)} reach-to-grasps with and without correction in MuJoCo")
     start = time.perf_counter()
@@ -177,6 +190,9 @@ def _experiment(path: Path, networks: GraspNetworks, grasps: RobotGrasps, render
     wall = time.perf_counter() - start
     with atomic_open(path, "w") as handle:
         json.dump({**result.to_dict(), "wall_time_s": wall}, handle, indent=2)
+    for png, _ in renders.values():
+        ledger.record(png, key)
+    ledger.record(path, key)
     return result, wall
 
 
@@ -272,9 +288,10 @@ def _mapping_rows(m: dict) -> list[list[object]]:
     return rows
 
 
-def _figures(figures: Path, grasps: RobotGrasps, evaluation: NetworkEvaluation,
-             log: Console) -> list[tuple[Path, str, int]]:
-    """The network figure (paper 1, fig. 3) and the mapping errors; each drawn only if its file is missing."""
+def _figures(figures: Path, grasps: RobotGrasps, evaluation: NetworkEvaluation, log: Console, ledger: Ledger,
+             key: str) -> list[tuple[Path, str, int]]:
+    """The network figure (paper 1, fig. 3) and the mapping errors; each drawn unless the ledger has it made with
+    ``key`` (the networks' key)."""
     made = []
     for name, caption, width, draw in (
         ("paper1_fig3_networks.png", "Fig. 3: each network's MSE on the held-out objects and the averaged output's, "
@@ -282,27 +299,35 @@ def _figures(figures: Path, grasps: RobotGrasps, evaluation: NetworkEvaluation,
         ("paper1_mapping_errors.png", "Mapping errors per demonstration: fingertips (motor and synergy CLIK) and the "
          "arm's elbow and swivel (direct and human-like mapping)", 1000, lambda: mapping_error_figure(grasps.columns)),
     ):
-        made.append((draw_once(figures / name, draw, log), caption, width))
+        made.append((draw_once(figures / name, draw, log, ledger, key), caption, width))
     return made
 
 
-def run_paper1(out: Path, figures: Path, settings: Paper1Settings, log: Console) -> tuple[dict, list[Section]]:
-    """Run paper 1's pipeline into ``out`` (figures into ``figures``); return its metrics and report sections."""
+def run_paper1(out: Path, figures: Path, settings: Paper1Settings, log: Console,
+               ledger: Ledger | None = None) -> tuple[dict, list[Section]]:
+    """Run paper 1's pipeline into ``out`` (figures into ``figures``); return its metrics and report sections.
+    ``ledger``: the keys of the files already in ``out`` (default: ``out``'s own)."""
     s = settings
+    ledger = ledger or Ledger(out)
     folder = out / "demonstrations"
+    demonstrated = step_key("demonstrate", {"subjects": s.subjects, "seed": s.seed, "count": s.demonstrations})
+    mapped = step_key("map", {}, demonstrated)
+    trained = step_key("networks", {"networks": s.networks, "held_out": s.held_out, "seed": s.seed}, mapped)
+    tested = step_key("experiment", {"grasps": s.grasps, "reach": s.reach}, trained)
     with log.step("paper 1: demonstrate"):
-        specs = _demonstrate(folder, s, log)
+        specs = _demonstrate(folder, s, log, ledger, demonstrated)
     with log.step("paper 1: map"):
-        grasps = _map(out / "robot_grasps.h5", folder, specs, s.workers, log)
+        grasps = _map(out / "robot_grasps.h5", folder, specs, s.workers, log, ledger, mapped)
     with log.step("paper 1: networks"):
-        networks = _networks(out / "mnn.h5", grasps, s, log)
+        networks = _networks(out / "mnn.h5", grasps, s, log, ledger, trained)
         evaluation = evaluate_grasp_networks(networks)
     renders = _render_choice(s.grasps, figures, s.reach.hold_time)
     with log.step("paper 1: experiment"):
-        experiment, experiment_time = _experiment(out / "experiment.json", networks, grasps, renders, s, log)
+        experiment, experiment_time = _experiment(out / "experiment.json", networks, grasps, renders, s, log, ledger,
+                                                  tested)
     with log.step("paper 1: figures"):
         log("figures: paper 1's figure 3 and the mapping errors")
-        made = _figures(figures, grasps, evaluation, log)
+        made = _figures(figures, grasps, evaluation, log, ledger, trained)
     made += [(png, caption, 480) for png, caption in renders.values()]
 
     metrics = {

@@ -2,7 +2,8 @@
 generate -> learn (synergy GMM, and the GMM + GMR baseline) -> synthesize -> evaluate -> validate in physics ->
 figures 1-6 and the comparison with the paper's numbers.
 
-Every step writes its file in the run folder and is skipped when that file is already there and complete.
+Every step writes its file in the run folder and is skipped when that file is there, complete and made with the same
+settings and code (:mod:`synergrasp.pipeline.ledger`).
 """
 
 from __future__ import annotations
@@ -20,27 +21,23 @@ from synergrasp.generate import generate_grasps
 from synergrasp.generate.engine import DEFAULT_RESTARTS
 from synergrasp.grasp.contacts import Tolerances
 from synergrasp.grasp.record import GraspSet
-from synergrasp.graspable.service import (
-    GMR_METHOD,
-    generation_table,
-    learn_grasp_model,
-    learn_summary,
-    model_from_data,
-    model_to_data,
-    object_center,
-    position_projection,
-    synthesis_table,
-    synthesize_grasps,
-)
+from synergrasp.graspable.files import model_from_data, model_to_data
+from synergrasp.graspable.learning import learn_grasp_model, learn_summary
+from synergrasp.graspable.model import GMR_METHOD
+from synergrasp.graspable.projection import position_projection
+from synergrasp.graspable.synthesis_run import object_center, synthesize_grasps
+from synergrasp.graspable.tables import generation_table, synthesis_table
 from synergrasp.io import GraspWriter, read_grasps, read_model, write_grasps, write_model
 from synergrasp.objects import get_object
 from synergrasp.pipeline.foundation import draw_once
+from synergrasp.pipeline.ledger import Ledger, step_key
 from synergrasp.progress import Console
 from synergrasp.report import figures as fig
 from synergrasp.report.html import Section, Table
 from synergrasp.robots import load_robot
 from synergrasp.sim.render import render_grasp_grid
-from synergrasp.sim.validate import ValidationOptions, validate_grasp_sets
+from synergrasp.sim.options import ValidationOptions
+from synergrasp.sim.validate import validate_grasp_sets
 
 
 PAPER = {
@@ -55,6 +52,8 @@ PAPER = {
     "gmr_time_ms": 10.0,
 }
 """Paper 2's reported numbers (section V)."""
+PHYSICS = "physics"
+"""The ledger part of the physics verdicts added to a grasp file."""
 
 
 @dataclass(frozen=True)
@@ -94,9 +93,10 @@ def _complete(path: Path) -> GraspSet | None:
     return grasps if bool(grasps.attrs.get("complete", True)) and not grasps.attrs.get("interrupted", False) else None
 
 
-def _generate(out: Path, s: Paper2Settings, hand, obj, log: Console) -> tuple[GraspSet, float | None]:
+def _generate(out: Path, s: Paper2Settings, hand, obj, log: Console, ledger: Ledger,
+              key: str) -> tuple[GraspSet, float | None]:
     path = out / "grasps.h5"
-    grasps = _complete(path)
+    grasps = _complete(path) if ledger.fresh(path, key) else None
     if grasps is not None:
         log(f"generate: {path} is complete, kept")
         return grasps, grasps.attrs.get("wall_time_s")
@@ -120,11 +120,12 @@ def _generate(out: Path, s: Paper2Settings, hand, obj, log: Console) -> tuple[Gr
     write_grasps(path, grasps, {"complete": not interrupted, "wall_time_s": wall})
     if interrupted:
         raise KeyboardInterrupt
+    ledger.record(path, key)
     return grasps, wall
 
 
-def _learn(path: Path, grasps: GraspSet, log: Console, **options: Any):
-    if path.exists():
+def _learn(path: Path, grasps: GraspSet, log: Console, ledger: Ledger, key: str, **options: Any):
+    if ledger.fresh(path, key):
         try:
             model = model_from_data(read_model(path))
             log(f"learn: {path} exists, kept")
@@ -135,13 +136,14 @@ def _learn(path: Path, grasps: GraspSet, log: Console, **options: Any):
     with log.progress("mixtures fitted") as bar:
         model = learn_grasp_model(grasps, progress=bar, **options)
     write_model(path, model_to_data(model, hand=grasps.hand, object=grasps.object, joint_names=grasps.joint_names))
+    ledger.record(path, key)
     return model
 
 
-def _synthesize(path: Path, model, hand, obj, s: Paper2Settings, log: Console, *, paths: bool,
-                refine_options: dict | None = None) -> GraspSet:
+def _synthesize(path: Path, model, hand, obj, s: Paper2Settings, log: Console, ledger: Ledger, key: str, *,
+                paths: bool, refine_options: dict | None = None) -> GraspSet:
     """Synthesize the protocol's trials and refine each preshape into a grasp in contact (preshapes kept)."""
-    grasps = _complete(path)
+    grasps = _complete(path) if ledger.fresh(path, key) else None
     if grasps is not None and (not paths or "path_position" in grasps.extra):
         log(f"synthesize: {path} exists, kept")
         return grasps
@@ -151,6 +153,7 @@ def _synthesize(path: Path, model, hand, obj, s: Paper2Settings, log: Console, *
                                 radius=s.radius, seed=s.seed, record_path=paths, refine=True,
                                 refine_options={**(refine_options or {}), "workers": s.workers, "progress": bar})
     write_grasps(path, run.grasps)
+    ledger.record(path, key)
     return run.grasps
 
 
@@ -161,12 +164,13 @@ def _preshapes(grasps: GraspSet) -> GraspSet:
 
 
 def _physics(out: Path, grasps: GraspSet, synth: GraspSet, gmr_synth: GraspSet, hand, obj, s: Paper2Settings,
-             log: Console) -> tuple[GraspSet, GraspSet, GraspSet, dict[str, float]]:
+             log: Console, ledger: Ledger, key: str) -> tuple[GraspSet, GraspSet, GraspSet, dict[str, float]]:
     """Physics verdicts, in one run of the worker processes, of the refined synthesized and GMR grasps (written into
     their files), of a random subset of the feasible generated grasps (``grasps_physics.h5``) and of both kinds of
-    preshapes as synthesized (their rates only). Sets whose file already has its verdicts are kept."""
+    preshapes as synthesized (their rates only). Sets whose file already has its verdicts, made with ``key``, are
+    kept."""
     physics_path = out / "grasps_physics.h5"
-    physics = _complete(physics_path)
+    physics = _complete(physics_path) if ledger.fresh(physics_path, key, PHYSICS) else None
     if physics is None or physics.success is None:
         rng = np.random.default_rng(s.seed)
         feasible = np.flatnonzero(grasps.feasible)
@@ -174,7 +178,8 @@ def _physics(out: Path, grasps: GraspSet, synth: GraspSet, gmr_synth: GraspSet, 
         physics = replace(grasps.select(chosen), success=None)
     files = {"synth": (out / "synth.h5", synth), "gmr_synth": (out / "gmr_synth.h5", gmr_synth),
              "generated": (physics_path, physics)}
-    pending = {name: rows for name, (path, rows) in files.items() if rows.success is None or not path.exists()}
+    pending = {name: rows for name, (path, rows) in files.items()
+               if rows.success is None or not ledger.fresh(path, key, PHYSICS)}
     tested = {**pending, "synthesized_preshapes": _preshapes(synth), "gmr_preshapes": _preshapes(gmr_synth)}
     total = sum(map(len, tested.values()))
     log(f"validate: {total} grasps in MuJoCo (close, then gravity in 6 directions): "
@@ -184,6 +189,7 @@ def _physics(out: Path, grasps: GraspSet, synth: GraspSet, gmr_synth: GraspSet, 
     validated = {name: result[0] for name, result in zip(tested, results)}
     for name in pending:
         write_grasps(files[name][0], validated[name])
+        ledger.record(files[name][0], key, PHYSICS)
     kept = {name: validated.get(name, rows) for name, (_, rows) in files.items()}
     raw = {name: _rate(validated[name]) for name in ("synthesized_preshapes", "gmr_preshapes")}
     return kept["synth"], kept["gmr_synth"], kept["generated"], raw
@@ -194,16 +200,17 @@ def _rate(grasps: GraspSet) -> float:
 
 
 def _figures(figures: Path, hand, obj, grasps: GraspSet, model, synth: GraspSet, physics: GraspSet,
-             log: Console) -> list[tuple[Path, str, int]]:
-    """Paper 2's figures 1-6 and a physics grid; each is drawn only if its file is missing."""
+             s: Paper2Settings, log: Console, ledger: Ledger, key: str) -> list[tuple[Path, str, int]]:
+    """Paper 2's figures 1-6 and a physics grid; each is drawn unless the ledger has it made with ``key`` (the
+    physics step's, which follows every other)."""
     feasible = grasps.select(grasps.feasible)
     surface = obj.sample_surface(3000, seed=0).points
     c = object_center(obj)
-    bounds = np.array([[c[0] - 0.4, c[0] + 0.4], [c[2] - 0.4, c[2] + 0.4]])
+    bounds = np.array([[c[0] - s.radius, c[0] + s.radius], [c[2] - s.radius, c[2] + s.radius]])
     made: list[tuple[Path, str, int]] = []
 
     def figure(name: str, caption: str, width: int, draw: Callable[[], object]) -> None:
-        made.append((draw_once(figures / name, draw, log), caption, width))
+        made.append((draw_once(figures / name, draw, log, ledger, key), caption, width))
 
     projection = None
 
@@ -281,29 +288,41 @@ def _comparison(gen: dict, summary, synth: dict, gmr: dict, generate_time: float
     return rows
 
 
-def run_paper2(out: Path, figures: Path, settings: Paper2Settings, log: Console) -> tuple[dict, list[Section]]:
-    """Run paper 2's pipeline into ``out``; return its metrics and report sections."""
+def run_paper2(out: Path, figures: Path, settings: Paper2Settings, log: Console,
+               ledger: Ledger | None = None) -> tuple[dict, list[Section]]:
+    """Run paper 2's pipeline into ``out``; return its metrics and report sections. ``ledger``: the keys of the
+    files already in ``out`` (default: ``out``'s own)."""
     s = settings
+    ledger = ledger or Ledger(out)
     hand = load_robot(s.hand)
     obj = get_object(s.object)
+    protocol = {"trials": s.trials, "radius": s.radius, "seed": s.seed}
+    generated = step_key("generate", {"hand": s.hand, "object": s.object, "positions": s.positions,
+                                      "orientations": s.orientations, "seed": s.seed})
+    learned = step_key("learn", {"components": s.component_range, "seed": s.seed}, generated)
+    learned_gmr = step_key("learn GMR", {"seed": s.seed}, learned)
+    synthesized = step_key("synthesize", protocol, learned)
+    synthesized_gmr = step_key("GMR synthesize", protocol, learned_gmr)
+    validated = step_key("physics", {"generated": s.validate_generated, "seed": s.seed}, generated, synthesized,
+                         synthesized_gmr)
     with log.step("paper 2: generate"):
-        grasps, generate_time = _generate(out, s, hand, obj, log)
+        grasps, generate_time = _generate(out, s, hand, obj, log, ledger, generated)
     with log.step("paper 2: learn"):
-        model = _learn(out / "model.h5", grasps, log, component_range=s.component_range, random_state=s.seed,
-                       workers=s.workers)
+        model = _learn(out / "model.h5", grasps, log, ledger, learned, component_range=s.component_range,
+                       random_state=s.seed, workers=s.workers)
     with log.step("paper 2: learn GMR"):
         # The baseline gets the same number of Gaussians, so both models have the same capacity.
-        gmr_model = _learn(out / "gmr_model.h5", grasps, log, method=GMR_METHOD,
+        gmr_model = _learn(out / "gmr_model.h5", grasps, log, ledger, learned_gmr, method=GMR_METHOD,
                            n_components=int(model.space_.n_components_), random_state=s.seed, workers=s.workers)
     with log.step("paper 2: synthesize + refine"):
-        synth = _synthesize(out / "synth.h5", model, hand, obj, s, log, paths=True)
+        synth = _synthesize(out / "synth.h5", model, hand, obj, s, log, ledger, synthesized, paths=True)
     with log.step("paper 2: GMR synthesize + refine"):
         # The baseline's preshapes start centimetres inside the object: refine them to contact without the extra
         # retries for a high epsilon, which would cost minutes and rarely succeed there.
-        gmr_synth = _synthesize(out / "gmr_synth.h5", gmr_model, hand, obj, s, log, paths=False,
-                                refine_options={"target_epsilon": 0.0})
+        gmr_synth = _synthesize(out / "gmr_synth.h5", gmr_model, hand, obj, s, log, ledger, synthesized_gmr,
+                                paths=False, refine_options={"target_epsilon": 0.0})
     with log.step("paper 2: physics"):
-        synth, gmr_synth, physics, raw = _physics(out, grasps, synth, gmr_synth, hand, obj, s, log)
+        synth, gmr_synth, physics, raw = _physics(out, grasps, synth, gmr_synth, hand, obj, s, log, ledger, validated)
     gen_table = generation_table(grasps, hand)
     synth_table = synthesis_table(synth, hand)
     gmr_table = synthesis_table(gmr_synth, hand)
@@ -312,7 +331,7 @@ def run_paper2(out: Path, figures: Path, settings: Paper2Settings, log: Console)
                      "gmr_synthesized": _rate(gmr_synth), **raw}
     with log.step("paper 2: figures"):
         log("figures: paper 2's figures 1-6 and the physics grid")
-        made = _figures(figures, hand, obj, grasps, model, synth, physics, log)
+        made = _figures(figures, hand, obj, grasps, model, synth, physics, s, log, ledger, validated)
 
     metrics = {
         "generation": gen_table,

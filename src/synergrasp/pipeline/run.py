@@ -10,6 +10,7 @@ from synergrasp._validation import check_choice
 from synergrasp.atomic import atomic_open
 from synergrasp.environment import run_environment
 from synergrasp.pipeline.foundation import robots_section
+from synergrasp.pipeline.ledger import Ledger
 from synergrasp.pipeline.paper1 import Paper1Settings, run_paper1
 from synergrasp.pipeline.paper2 import Paper2Settings, run_paper2
 from synergrasp.progress import Console
@@ -39,18 +40,19 @@ def run_demo(out: str | Path, *, paper: int | None = None, paper1: Paper1Setting
     figures.mkdir(parents=True, exist_ok=True)
     log = console or Console()
     log(f"synergrasp demo into {out}: about {EXPECTED_MINUTES[paper]} min on a 2-core machine (docs/benchmarks.md); "
-        "the steps already done in this folder are reused")
+        "the files this folder has from the same settings and code are reused")
     metrics: dict = {"synergrasp_version": __version__, "environment": run_environment()}
     sections: list[Section] = []
+    ledger = Ledger(out)
     if paper in (None, 1):
-        metrics["paper1"], p1_sections = run_paper1(out, figures, paper1 or Paper1Settings(), log)
+        metrics["paper1"], p1_sections = run_paper1(out, figures, paper1 or Paper1Settings(), log, ledger)
         sections += p1_sections
     if paper in (None, 2):
-        metrics["paper2"], p2_sections = run_paper2(out, figures, paper2 or Paper2Settings(), log)
+        metrics["paper2"], p2_sections = run_paper2(out, figures, paper2 or Paper2Settings(), log, ledger)
         sections += p2_sections
     if paper is None:
         with log.step("robots"):
-            checks, section = robots_section(figures, log)
+            checks, section = robots_section(figures, log, ledger)
         metrics["robots"] = checks
         sections.append(section)
     metrics["step_seconds"] = dict(log.steps)

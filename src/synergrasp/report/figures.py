@@ -18,7 +18,8 @@ from matplotlib.figure import Figure
 from synergrasp.atomic import atomic_path
 from synergrasp.errors import InvalidParameterError
 from synergrasp.grasp.record import GraspSet
-from synergrasp.graspable.service import AXES, INIT_JOINTS_COLUMN, PositionProjection
+from synergrasp.graspable.projection import AXES, PositionProjection
+from synergrasp.graspable.synthesis_run import INIT_JOINTS_COLUMN
 from synergrasp.graspable.space import GraspableSpace
 from synergrasp.sim.render import render_grasp
 from synergrasp.synergy import SynergyBasis
