@@ -127,8 +127,8 @@ def test_workers_give_the_same_rows_as_one_process(monkeypatch):
     monkeypatch.setattr(engine, "CHUNK_SIZE", 4)
     one = generate_grasps(HAND, BALL, positions=1, orientations=10, workers=1, iterations=5, restarts=1)
     two = generate_grasps(HAND, BALL, positions=1, orientations=10, workers=2, iterations=5, restarts=1)
-    np.testing.assert_allclose(two.position, one.position, atol=1e-12)
-    np.testing.assert_array_equal(two.feasible, one.feasible)
+    for column in ("position", "rotation", "joints", "feasible", "epsilon", "init_position", "iterations"):
+        np.testing.assert_array_equal(getattr(two, column), getattr(one, column), err_msg=column)  # to the bit
 
 
 def test_spread_cycles_through_its_values_on_the_barrett():

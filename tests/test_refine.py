@@ -15,17 +15,9 @@ import pytest
 
 from synergrasp.errors import InvalidParameterError
 from synergrasp.generate.closing import CONTACT_GAP, approach_direction
-from synergrasp.generate.refine import (
-    BACK_OFF_ITERATIONS,
-    DEFAULT_CLEARANCE,
-    PRESHAPE_COLUMNS,
-    REFINE_COLUMNS,
-    SAMPLE_SPACING,
-    back_off,
-    refine_grasp_set,
-    refine_grasps,
-)
+from synergrasp.generate.refine import PRESHAPE_COLUMNS, REFINE_COLUMNS, refine_grasp_set, refine_grasps
 from synergrasp.generate.sdf_grid import GridSignedDistance
+from synergrasp.generate.search import BACK_OFF_ITERATIONS, DEFAULT_CLEARANCE, SAMPLE_SPACING, back_off
 from synergrasp.grasp.contacts import evaluate_grasps, hand_surface_points, points_in_object_frame
 from synergrasp.grasp.record import GraspSet
 from synergrasp.objects import get_object

@@ -2,20 +2,19 @@
 
 The object's signed distance is cached once on a grid (:mod:`synergrasp.generate.sdf_grid`) for the loops; the exact
 checks use the exact object. The trials are split into chunks of ``CHUNK_SIZE`` that run in ``workers`` processes
-(fork: the hand, the object and the grid are inherited, not pickled). In each chunk, batched over its trials: the
-open hand approaches and closes (:mod:`synergrasp.generate.closing`) and is checked by
-:func:`synergrasp.grasp.contacts.evaluate_grasps`; trials that fail are re-tried ``restarts`` times from starts rolled
-about the approach line; those still failing get a short Levenberg-Marquardt polish (:mod:`synergrasp.generate.solver`),
-kept where it passes more of the checks. Its rows go to the ``checkpoint`` callback as soon as it finishes. On Ctrl-C the pending chunks are cancelled and the rows of the
-finished ones are returned (``attrs["interrupted"] = True``).
+(:func:`synergrasp.parallel.run_tasks`: the hand, the object and the grid are sent once per process). In each chunk,
+batched over its trials, the search of :mod:`synergrasp.generate.search`: the open hand approaches and closes
+(:mod:`synergrasp.generate.closing`) and is checked by :func:`synergrasp.grasp.contacts.evaluate_grasps`; trials that
+fail are re-tried ``restarts`` times from starts rolled about the approach line, the better attempt kept; those still
+failing get a short Levenberg-Marquardt polish (:mod:`synergrasp.generate.solver`), kept where it passes more of the
+checks. A chunk's rows go to the ``checkpoint`` callback as soon as it finishes. On Ctrl-C the pending chunks are
+cancelled and the rows of the finished ones are returned (``attrs["interrupted"] = True``).
 """
 
 from __future__ import annotations
 
 import math
-import multiprocessing
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
 
@@ -23,10 +22,12 @@ from synergrasp._validation import check_int, check_workers
 from synergrasp.generate.closing import approach, approach_direction, close
 from synergrasp.generate.problem import GraspProblem, Weights
 from synergrasp.generate.sdf_grid import GridSignedDistance
-from synergrasp.generate.solver import DEFAULT_ITERATIONS, solve
+from synergrasp.generate.search import BestGrasps
+from synergrasp.generate.solver import DEFAULT_ITERATIONS
 from synergrasp.generate.trials import DEFAULT_ORIENTATIONS, DEFAULT_POSITIONS, Trials, make_trials
 from synergrasp.grasp.contacts import GraspEvaluation, SignedDistanceObject, Tolerances, evaluate_grasps
 from synergrasp.grasp.record import GraspSet
+from synergrasp.parallel import run_tasks
 from synergrasp.robots.model import RobotModel, load_robot
 from synergrasp.spatial import matrix_exp
 
@@ -36,8 +37,6 @@ DEFAULT_RESTARTS = 7
 """Extra approach-and-close attempts of a trial that is not feasible, each rolled by ``RESTART_ROLL`` more."""
 RESTART_ROLL = math.pi / 4.0
 """[rad] roll about the approach line between attempts."""
-
-_STATE: dict[str, object] = {}  # what forked workers inherit: the problem and the trials
 
 
 def _resolve_object(obj: object) -> tuple[SignedDistanceObject, str]:
@@ -56,17 +55,12 @@ def _rotated_starts(hand: RobotModel, start: Trials, angle: float) -> Trials:
     return Trials(position, np.einsum("bij,bjk->bik", turn, start.rotation), start.actuated, start.aim)
 
 
-def _better(new: GraspEvaluation, old: GraspEvaluation) -> np.ndarray:
-    """(B,) bool: ``new`` passes more of the exact checks than ``old`` (feasible first, then epsilon)."""
-    return (new.feasible & ~old.feasible) | ((new.feasible == old.feasible) & (new.epsilon > old.epsilon))
-
-
-def _solve_chunk(index: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    problem: GraspProblem = _STATE["problem"]  # type: ignore[assignment]
-    exact: SignedDistanceObject = _STATE["exact"]  # type: ignore[assignment]
-    trials: Trials = _STATE["trials"]  # type: ignore[assignment]
-    iterations: int = _STATE["iterations"]  # type: ignore[assignment]
-    restarts: int = _STATE["restarts"]  # type: ignore[assignment]
+def _solve_chunk(state: tuple[GraspProblem, SignedDistanceObject, Trials, int, int], index: np.ndarray
+                 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The rows of trials ``index``: approach and close, again from rolled starts while not feasible, then the
+    polish (:class:`~synergrasp.generate.search.BestGrasps`); ``state`` = (problem, exact object, every trial,
+    polish iterations, restarts)."""
+    problem, exact, trials, iterations, restarts = state
     hand = problem.hand
     start = trials.subset(index)
 
@@ -75,71 +69,32 @@ def _solve_chunk(index: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
 
     # Approach and close, and again from rolled starts for the trials that are not feasible yet.
     pending = np.arange(len(index))
-    best = None
+    best: BestGrasps | None = None
     for attempt in range(1 + restarts):
         tried = _rotated_starts(hand, start.subset(pending), attempt * RESTART_ROLL) if attempt else start
         position, witness = approach(problem, tried)
         actuated, witness = close(problem, position, tried.rotation, tried.actuated, witness)
         checks = check(position, tried.rotation, actuated)
-        state = {"position": position, "rotation": tried.rotation, "actuated": actuated, "witness": witness,
-                 "init_position": tried.position, "init_rotation": tried.rotation, "checks": checks}
         if best is None:
-            best = state
+            best = BestGrasps.of(position, tried.rotation, actuated, witness, checks, init_position=tried.position,
+                                 init_rotation=tried.rotation)
         else:
-            keep = _better(checks, _subset_checks(best["checks"], pending))
-            _assign(best, pending[keep], state, keep)
-        pending = np.flatnonzero(~best["checks"].feasible)
+            best.offer(pending, checks, position, tried.rotation, actuated, witness, init_position=tried.position,
+                       init_rotation=tried.rotation)
+        pending = best.pending()
         if pending.size == 0:
             break
     # A short Levenberg-Marquardt polish of the closed grasps that are still not feasible; kept where it helps.
-    ran = np.zeros(len(index), dtype=np.int64)
-    if pending.size and iterations > 0:
-        solution = solve(
-            problem,
-            best["position"][pending],
-            best["rotation"][pending],
-            best["actuated"][pending],
-            iterations=iterations,
-            witness=best["witness"][pending],
-        )
-        checks = check(solution.position, solution.rotation, solution.actuated)
-        keep = _better(checks, _subset_checks(best["checks"], pending))
-        polished = {"position": solution.position, "rotation": solution.rotation, "actuated": solution.actuated,
-                    "checks": checks}
-        _assign(best, pending[keep], polished, keep)
-        ran[pending] = solution.iterations
-    final: GraspEvaluation = best["checks"]
+    ran, _ = best.polish(problem, check, iterations)
     return index, {
-        "position": best["position"],
-        "rotation": best["rotation"],
-        "joints": hand.joints_from_actuated(best["actuated"]),
-        "feasible": final.feasible,
-        "epsilon": final.epsilon,
-        "volume": final.volume,
-        "penetration": final.penetration,
-        "contacts": final.contacts,
-        "init_position": best["init_position"],
-        "init_rotation": best["init_rotation"],
+        "position": best.position,
+        "rotation": best.rotation,
+        "joints": hand.joints_from_actuated(best.actuated),
+        **best.checks,
+        "init_position": best.extra["init_position"],
+        "init_rotation": best.extra["init_rotation"],
         "iterations": ran,
     }
-
-
-_CHECK_FIELDS = ("feasible", "contacts", "site_contacts", "penetration", "epsilon", "volume", "contact_mask",
-                 "contact_points", "contact_normals", "geom_distance")
-
-
-def _subset_checks(checks: GraspEvaluation, rows: np.ndarray) -> GraspEvaluation:
-    return GraspEvaluation(**{name: getattr(checks, name)[rows] for name in _CHECK_FIELDS})
-
-
-def _assign(best: dict, rows: np.ndarray, source: dict, mask: np.ndarray) -> None:
-    """Write the ``mask`` rows of ``source`` into ``best`` at ``rows`` (arrays and the checks)."""
-    for key, value in source.items():
-        if key == "checks":
-            for name in _CHECK_FIELDS:
-                getattr(best["checks"], name)[rows] = getattr(value, name)[mask]
-        else:
-            best[key][rows] = value[mask]
 
 
 def _rows(hand: RobotModel, hand_name: str, object_name: str, columns: dict[str, np.ndarray], attrs: dict) -> GraspSet:
@@ -211,13 +166,12 @@ def generate_grasps(
         "restarts": restarts,
         "generator": "synergrasp.generate (approach, close, batched Levenberg-Marquardt polish)",
     }
-    _STATE.update(problem=problem, exact=target, trials=trials, iterations=iterations, restarts=restarts)
-    chunks = [np.arange(s, min(s + CHUNK_SIZE, total)) for s in range(0, total, CHUNK_SIZE)]
+    chunks = [(np.arange(s, min(s + CHUNK_SIZE, total)),) for s in range(0, total, CHUNK_SIZE)]
     finished: list[tuple[np.ndarray, dict[str, np.ndarray]]] = []
     done = 0
     interrupted = False
 
-    def collect(result: tuple[np.ndarray, dict[str, np.ndarray]]) -> None:
+    def collect(_: int, result: tuple[np.ndarray, dict[str, np.ndarray]]) -> None:
         nonlocal done
         finished.append(result)
         done += len(result[0])
@@ -227,24 +181,10 @@ def generate_grasps(
             progress(done, total)
 
     try:
-        if workers == 1 or len(chunks) == 1:
-            for chunk in chunks:
-                collect(_solve_chunk(chunk))
-        else:
-            context = multiprocessing.get_context("fork")
-            with ProcessPoolExecutor(max_workers=min(workers, len(chunks)), mp_context=context) as pool:
-                futures = [pool.submit(_solve_chunk, chunk) for chunk in chunks]
-                try:
-                    for future in as_completed(futures):
-                        collect(future.result())
-                except KeyboardInterrupt:
-                    for future in futures:
-                        future.cancel()
-                    raise
+        run_tasks(_solve_chunk, chunks, workers=workers, setup_args=(problem, target, trials, iterations, restarts),
+                  on_result=collect)
     except KeyboardInterrupt:
         interrupted = True
-    finally:
-        _STATE.clear()
     attrs["interrupted"] = interrupted
     attrs["trials"] = total
     if not finished:

@@ -37,30 +37,20 @@ import numpy as np
 
 from synergrasp._validation import as_grasp_batch, check_int, check_positive
 from synergrasp.errors import InvalidParameterError
-from synergrasp.generate.closing import approach, approach_direction, close, hand_fingers
+from synergrasp.generate.closing import approach_direction, close, hand_fingers
 from synergrasp.generate.problem import GraspProblem
 from synergrasp.generate.sdf_grid import GridSignedDistance
-from synergrasp.generate.solver import DEFAULT_ITERATIONS, solve
-from synergrasp.generate.trials import Trials, open_hand
-from synergrasp.grasp.contacts import (
-    GraspEvaluation,
-    SignedDistanceObject,
-    Tolerances,
-    evaluate_grasps,
-    hand_surface_points,
-    points_in_object_frame,
-)
+from synergrasp.generate.search import DEFAULT_CLEARANCE, BestGrasps, approach_clear
+from synergrasp.generate.solver import DEFAULT_ITERATIONS
+from synergrasp.generate.trials import open_hand
+from synergrasp.grasp.contacts import GraspEvaluation, SignedDistanceObject, Tolerances, evaluate_grasps
 from synergrasp.grasp.record import GraspSet
 from synergrasp.parallel import run_tasks
 from synergrasp.progress import ProgressCallback
-from synergrasp.robots.kinematics import body_poses, site_poses
+from synergrasp.robots.kinematics import site_poses
 from synergrasp.robots.model import RobotModel
 from synergrasp.spatial import matrix_exp, rotation_angle
 
-DEFAULT_CLEARANCE = 5e-3
-"""[m] distance from the object the open hand is backed off to before it approaches."""
-SAMPLE_SPACING = 2e-3
-"""[m] spacing of the hand's surface samples in the back-off (a covering radius below the clearance)."""
 DEFAULT_LATERAL_SHIFTS = (0.01, 0.02)
 """[m] shifts of the retried approach lines across the approach axis."""
 DEFAULT_STANDOFFS = (0.01, 0.02, 0.03)
@@ -74,7 +64,6 @@ DEFAULT_TARGET_EPSILON = 0.07
 """Epsilon (Ferrari-Canny Q1) up to which the attempts go on: in MuJoCo (:mod:`synergrasp.sim.validate`), feasible
 generated grasps of the spray flask with epsilon >= 0.067 (their top quarter) held in 95 % of the cases, the others
 in about 70 %."""
-BACK_OFF_ITERATIONS = 60
 PRESHAPE_COLUMNS = ("preshape_position", "preshape_rotation", "preshape_joints")
 """Extra columns of a refined grasp set: the synthesized pose (N, 3) [m], (N, 3, 3) and posture (N, nj) [rad]."""
 REFINE_COLUMNS = ("refine_translation", "refine_rotation", "refine_back_off", "refine_roll")
@@ -131,58 +120,6 @@ class RefinedGrasps:
         }
 
 
-def back_off(hand: RobotModel, obj: SignedDistanceObject, position: np.ndarray, rotation: np.ndarray,
-             actuated: np.ndarray, clearance: float = DEFAULT_CLEARANCE, spacing: float = SAMPLE_SPACING
-             ) -> tuple[np.ndarray, np.ndarray]:
-    """Move hands back along their approach axes until every surface sample is ``clearance`` from the object.
-
-    Args:
-        position: (B, 3) [m], rotation (B, 3, 3): root poses ``T_object_root``; actuated (B, na) [rad] (held).
-        clearance: [m] the least signed distance of the hand's surface samples at the end.
-        spacing: [m] spacing of the surface samples (a point of the hand may be up to about half of it closer).
-
-    Returns:
-        the backed-off positions (B, 3) [m] and the distance moved (B,) [m] (0 where already clear).
-    """
-    samples = hand_surface_points(hand, spacing)
-    poses = body_poses(hand, hand.joints_from_actuated(actuated))
-    body_position = np.einsum("bij,bnj->bni", rotation, poses.position)
-    body_rotation = np.einsum("bij,bnjk->bnik", rotation, poses.rotation)
-    offsets = points_in_object_frame(body_position, body_rotation, samples.body, samples.local)
-    direction = approach_direction(hand, rotation)
-    moved = np.zeros(len(position))
-    # A sample's signed distance falls by at most the distance moved since it was last measured (1-Lipschitz), so a
-    # sample whose last value less that move is >= clearance can be neither short of the clearance nor the smallest
-    # of a hand that is: only the others are measured again. Every step is then the same as measuring every sample
-    # every time, at a fraction of the cost (most samples are far from the object most of the time).
-    known = obj.signed_distance(offsets + position[:, None, :])  # (B, P) [m] each sample's last measured value
-    known_at = np.zeros_like(known)  # (B, P) [m] the back-off at that measurement
-    smallest = known.min(axis=1)
-    active = np.ones(len(position), dtype=bool)
-    for iteration in range(BACK_OFF_ITERATIONS):
-        rows = np.flatnonzero(active)
-        if rows.size == 0:
-            break
-        if iteration > 0:
-            candidate = known[rows] - (moved[rows, None] - known_at[rows]) < clearance
-            row, sample = np.nonzero(candidate)  # row-major: grouped by row
-            hands = rows[row]
-            points = offsets[hands, sample] + (position[hands] - moved[hands, None] * direction[hands])
-            sd = obj.signed_distance(points)
-            known[hands, sample], known_at[hands, sample] = sd, moved[hands]
-            counts = np.count_nonzero(candidate, axis=1)
-            some = counts > 0
-            smallest[rows] = np.inf  # no sample can be short of the clearance: done
-            if sd.size:
-                first = np.concatenate([[0], np.cumsum(counts)[:-1]])[some]
-                smallest[rows[some]] = np.minimum.reduceat(sd, first)
-        short = clearance - smallest[rows]
-        active[rows] = short > 0
-        moved[rows] += np.maximum(short, 0.0)
-    return position - moved[:, None] * direction, moved
-
-
-_CHECK_COLUMNS = ("feasible", "epsilon", "volume", "penetration", "contacts")
 
 
 def _attempts(lateral_shifts: tuple[float, ...], standoffs: tuple[float, ...], rolls: tuple[float, ...] = ()
@@ -210,22 +147,10 @@ def _approach_line(problem: GraspProblem, cached: SignedDistanceObject, position
     turned = np.einsum("bij,bjk->bik", turn, rotation[rows])
     root = pivot[rows] + np.einsum("bij,bj->bi", turn, position[rows] - pivot[rows])
     line = root + shift_u * across[rows, 0] + shift_v * across[rows, 1]
-    start, backed = back_off(problem.hand, cached, line, turned, opened[rows], clearance)
-    stopped, witness = approach(problem, Trials(start, turned, opened[rows], aim[rows]))
+    stopped, witness, backed = approach_clear(problem, cached, line, turned, opened[rows], aim[rows], clearance)
     index = np.full(len(position), -1)
     index[rows] = np.arange(rows.size)
     return {"rotation": turned, "back_off": backed, "position": stopped, "witness": witness, "index": index}
-
-
-def _better(new: GraspEvaluation, old: dict[str, np.ndarray], rows: np.ndarray) -> np.ndarray:
-    """(B,) bool: ``new`` passes more of the exact checks than the ``rows`` of ``old`` (feasible, then epsilon)."""
-    feasible, epsilon = old["feasible"][rows], old["epsilon"][rows]
-    return (new.feasible & ~feasible) | ((new.feasible == feasible) & (new.epsilon > epsilon))
-
-
-def _write(checks: dict[str, np.ndarray], rows: np.ndarray, source: GraspEvaluation, mask: np.ndarray) -> None:
-    for name in _CHECK_COLUMNS:
-        checks[name][rows] = getattr(source, name)[mask]
 
 
 def refine_grasps(
@@ -341,19 +266,18 @@ def _refine_batch(hand: RobotModel, obj: SignedDistanceObject, cached: SignedDis
     def check(h: np.ndarray, R: np.ndarray, a: np.ndarray) -> GraspEvaluation:
         return evaluate_grasps(hand, obj, h, R, hand.joints_from_actuated(a), tolerances)
 
-    final_position, final_rotation = position.copy(), rotation.copy()
-    final_actuated = opened.copy()
-    final_witness = np.zeros((count, len(problem.geoms), 3))
-    moved = np.zeros(count)
-    kept_roll = np.zeros(count)
-    checks = {"feasible": np.zeros(count, dtype=bool), "epsilon": np.full(count, -np.inf), "volume": np.zeros(count),
-              "penetration": np.full(count, np.inf), "contacts": np.zeros(count, dtype=np.int64)}
+    # nothing tried yet: the preshape with the open hand, worse than any attempt of finite epsilon
+    best = BestGrasps(position.copy(), rotation.copy(), opened.copy(), np.zeros((count, len(problem.geoms), 3)),
+                      {"feasible": np.zeros(count, dtype=bool), "epsilon": np.full(count, -np.inf),
+                       "volume": np.zeros(count), "penetration": np.full(count, np.inf),
+                       "contacts": np.zeros(count, dtype=np.int64)},
+                      {"back_off": np.zeros(count), "roll": np.zeros(count)})
     attempts = _attempts(tuple(lateral_shifts), tuple(standoffs), tuple(rolls))
     # The back-off and the approach of an approach line do not depend on the standoff: each line's are computed
     # once, for the grasps pending when it is first tried (a superset of those pending at its later standoffs).
     lines: dict[tuple[float, float, float], dict[str, np.ndarray]] = {}
     for roll, shift_u, shift_v, standoff in attempts:
-        rows = np.flatnonzero(~(checks["feasible"] & (checks["epsilon"] >= target_epsilon)))
+        rows = best.pending(target_epsilon)
         if rows.size == 0:
             break
         key = (roll, shift_u, shift_v)
@@ -369,35 +293,18 @@ def _refine_batch(hand: RobotModel, obj: SignedDistanceObject, cached: SignedDis
         if standoff > 0:
             stopped = stopped - standoff * direction[rows]
         closed, witness = close(problem, stopped, turned, opened[rows], witness)
-        tried = check(stopped, turned, closed)
-        keep = _better(tried, checks, rows)
-        target = rows[keep]
-        final_position[target], final_rotation[target] = stopped[keep], turned[keep]
-        final_actuated[target] = closed[keep]
-        final_witness[target], moved[target], kept_roll[target] = witness[keep], backed[keep], roll
-        _write(checks, target, tried, keep)
-    polished = np.zeros(count, dtype=bool)
-    pending = np.flatnonzero(~checks["feasible"])
-    if pending.size and iterations > 0:
-        solution = solve(problem, final_position[pending], final_rotation[pending], final_actuated[pending],
-                         iterations=iterations, witness=final_witness[pending])
-        retry = check(solution.position, solution.rotation, solution.actuated)
-        keep = _better(retry, checks, pending)
-        target = pending[keep]
-        final_position[target] = solution.position[keep]
-        final_rotation[target] = solution.rotation[keep]
-        final_actuated[target] = solution.actuated[keep]
-        polished[target] = True
-        _write(checks, target, retry, keep)
+        best.offer(rows, check(stopped, turned, closed), stopped, turned, closed, witness, back_off=backed,
+                   roll=np.full(rows.size, roll))
+    _, polished = best.polish(problem, check, iterations)
     return RefinedGrasps(
-        position=final_position,
-        rotation=final_rotation,
-        joints=hand.joints_from_actuated(final_actuated),
-        **checks,
-        translation=np.linalg.norm(final_position - position, axis=1),
-        rotation_angle=rotation_angle(final_rotation, rotation),
-        back_off=moved,
-        roll=kept_roll,
+        position=best.position,
+        rotation=best.rotation,
+        joints=hand.joints_from_actuated(best.actuated),
+        **best.checks,
+        translation=np.linalg.norm(best.position - position, axis=1),
+        rotation_angle=rotation_angle(best.rotation, rotation),
+        back_off=best.extra["back_off"],
+        roll=best.extra["roll"],
         polished=polished,
     )
 

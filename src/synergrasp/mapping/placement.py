@@ -34,11 +34,11 @@ from functools import lru_cache
 
 import numpy as np
 
-from synergrasp.generate.closing import approach, close
+from synergrasp.generate.closing import close
 from synergrasp.generate.problem import GraspProblem
-from synergrasp.generate.refine import DEFAULT_CLEARANCE, back_off
 from synergrasp.generate.sdf_grid import GridSignedDistance
-from synergrasp.generate.trials import Trials, open_hand
+from synergrasp.generate.search import DEFAULT_CLEARANCE, approach_clear
+from synergrasp.generate.trials import open_hand
 from synergrasp.grasp.contacts import evaluate_grasps
 from synergrasp.objects import GraspObject, parse_spec
 from synergrasp.parallel import run_tasks
@@ -133,9 +133,9 @@ def place_grasp(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rot
               + shift[:, 1, None] * R_palm[:, :, 1])
     rotation = R_palm @ R_root_palm.T
     position = p_palm - rotation @ p_root_palm
-    backed, _ = back_off(hand, cached, position, rotation, opened, DEFAULT_CLEARANCE, BACK_OFF_SPACING)
     aim = np.broadcast_to(np.asarray(obj.center_of_mass, dtype=np.float64), (count, 3))
-    stopped, witness = approach(problem, Trials(backed, rotation, opened, aim))
+    stopped, witness, _ = approach_clear(problem, cached, position, rotation, opened, aim, DEFAULT_CLEARANCE,
+                                         BACK_OFF_SPACING)
     closed, _ = close(problem, stopped, rotation, opened, witness)
     checks = evaluate_grasps(hand, obj, stopped, rotation, hand.joints_from_actuated(closed))
     options = ValidationOptions()
