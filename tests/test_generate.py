@@ -7,7 +7,8 @@ from synergrasp.generate import GraspProblem, generate_grasps, make_trials, solv
 from synergrasp.generate.problem import initial_witness, linearize, retract
 from synergrasp.generate.closing import CONTACT_GAP, approach, close, hand_fingers
 from synergrasp.generate.sdf_grid import GridSignedDistance
-from synergrasp.generate.trials import CLEARANCE, SPREAD_VALUES, actuated_bounds, grid_shape
+from synergrasp.generate.trials import CLEARANCE, SPREAD_VALUES, grid_shape
+from synergrasp.robots.hand_closing import actuated_bounds
 from synergrasp.grasp.contacts import Tolerances, evaluate_grasps, hand_surface_points
 from synergrasp.robots import load_robot
 from synergrasp.robots.kinematics import body_poses

@@ -17,7 +17,8 @@ import pytest
 from synergrasp.errors import InvalidParameterError, NotFoundError
 from synergrasp.objects import Box, get_object
 from synergrasp.robots import load_robot
-from synergrasp.sim.execute import closing_mask, execute_grasp
+from synergrasp.robots.hand_closing import closing_directions
+from synergrasp.sim.execute import execute_grasp
 from synergrasp.sim.options import DEFAULT_DENSITY, DEFAULT_FRICTION, DEFAULT_TIMESTEP, ExecutionOptions, ValidationOptions
 from synergrasp.sim.scene import physics_scene
 from synergrasp.sim.validate import GRAVITY_DIRECTIONS, GraspTester, validate_grasps
@@ -188,7 +189,7 @@ def test_unobstructed_closing_reaches_the_clipped_targets(hand_name):
     grasp = hand.joints_from_actuated(0.5 * (hand.actuated_lower + hand.actuated_upper))
     options = ExecutionOptions(closing=0.3)
     execution = execute_grasp(scene, data, np.zeros(3), np.eye(3), grasp, options)
-    expected = hand.clip_actuated(hand.actuated_from_joints(grasp) + options.closing * closing_mask(scene))
+    expected = hand.clip_actuated(hand.actuated_from_joints(grasp) + options.closing * closing_directions(hand))
     np.testing.assert_allclose(hand.actuated_from_joints(execution.joints), expected, atol=0.03)
     assert not execution.switched.any()
 

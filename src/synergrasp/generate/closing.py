@@ -24,7 +24,8 @@ from synergrasp.generate.problem import (
     geom_poses_from_bodies,
     project_witness,
 )
-from synergrasp.generate.trials import Trials, actuated_bounds, closing_direction, open_hand
+from synergrasp.generate.trials import Trials
+from synergrasp.robots.hand_closing import actuated_bounds, closing_directions, open_hand
 from synergrasp.grasp.contacts import hand_collision_geoms
 from synergrasp.robots.kinematics import body_poses, site_poses
 from synergrasp.robots.model import RobotModel
@@ -42,7 +43,7 @@ class Fingers:
     """What closes the hand: one closing actuated coordinate per finger.
 
     Attributes:
-        coordinate: (nf,) int closing actuated coordinates (``closing_direction`` non-zero).
+        coordinate: (nf,) int closing actuated coordinates (``closing_directions`` non-zero).
         direction: (nf,) +1 / -1, the closing sense of each.
         geoms: (nf, G) bool, the collision geoms each coordinate moves.
         speed: (nf,) [m/rad] bound on the speed of any point of those geoms per unit of the coordinate
@@ -60,7 +61,7 @@ class Fingers:
 @lru_cache(maxsize=16)
 def hand_fingers(hand: RobotModel) -> Fingers:
     """The closing coordinates of ``hand``, the geoms they move and their speed bounds (at the open hand)."""
-    direction = closing_direction(hand)
+    direction = closing_directions(hand)
     coordinate = np.flatnonzero(direction)
     tree = hand.tree
     geoms = hand_collision_geoms(hand)

@@ -42,7 +42,7 @@ from synergrasp.grasp.contacts import (
 from synergrasp.robots.kinematics import body_poses, point_jacobians
 from synergrasp.robots.model import RobotModel
 from synergrasp.spatial import matrix_exp, skew
-from synergrasp.generate.trials import actuated_bounds
+from synergrasp.robots.hand_closing import actuated_bounds
 
 POSE_DOF = 6
 WRENCH_DIM = 6

@@ -1,7 +1,7 @@
 """Start configurations of the grasp-generation trials: start positions x an Euler-angle grid of orientations.
 
 Each trial starts with the hand open (every closing coordinate at 0, clipped into its limits; the spread coordinates,
-those :func:`closing_direction` leaves at 0, at one of ``SPREAD_VALUES`` in turn) and its palm's approach
+those :func:`~synergrasp.robots.hand_closing.closing_directions` holds (0), at one of ``SPREAD_VALUES`` in turn) and its palm's approach
 axis pointing at one *aim point* of the object, from one *approach direction*, rolled about that direction by one
 *roll* angle, and backed off along the approach direction so far that no part of the hand can be within
 ``CLEARANCE`` of the object (its distance from the aim point exceeds the object's and the hand's reach);
@@ -30,6 +30,7 @@ import numpy as np
 
 from synergrasp._validation import check_int
 from synergrasp.grasp.contacts import SignedDistanceObject, hand_surface_points
+from synergrasp.robots.hand_closing import actuated_bounds, closing_directions, open_hand
 from synergrasp.robots.kinematics import body_poses, site_poses
 from synergrasp.robots.model import RobotModel
 from synergrasp.spatial import axis_angle_matrix
@@ -125,33 +126,6 @@ def aim_points(obj: SignedDistanceObject, positions: int) -> np.ndarray:
     return center + offsets[:, None] * axis
 
 
-def open_hand(hand: RobotModel) -> np.ndarray:
-    """(na,) [rad] the open hand: every actuated coordinate at 0, clipped into the coupled limits."""
-    lower, upper = actuated_bounds(hand)
-    return np.clip(np.zeros(hand.na), lower, upper)
-
-
-def actuated_bounds(hand: RobotModel) -> tuple[np.ndarray, np.ndarray]:
-    """(na,), (na,) bounds of the actuated coordinates such that every coupled joint stays within its limits.
-
-    A joint that follows one actuated coordinate, ``q = c a + o``, bounds ``a`` to ``[(l - o) / c, (u - o) / c]``
-    (reversed for ``c < 0``); joints that mix several coordinates are not used to bound them.
-    """
-    lower = np.full(hand.na, -np.inf)
-    upper = np.full(hand.na, np.inf)
-    C, offset = hand.coupling, hand.coupling_offset
-    for j in range(hand.nj):
-        columns = np.flatnonzero(np.abs(C[j]) > 1e-12)
-        if columns.size != 1:
-            continue
-        k = int(columns[0])
-        c = C[j, k]
-        bounds = sorted(((hand.joint_lower[j] - offset[j]) / c, (hand.joint_upper[j] - offset[j]) / c))
-        lower[k] = max(lower[k], bounds[0])
-        upper[k] = min(upper[k], bounds[1])
-    return lower, upper
-
-
 def _random_rotations(rng: np.random.Generator, count: int, max_angle: float) -> np.ndarray:
     axis = rng.normal(size=(count, 3))
     axis /= np.linalg.norm(axis, axis=1, keepdims=True)
@@ -191,7 +165,7 @@ def make_trials(
     direction = rotation @ approach_root  # (B, 3) approach direction in the object frame
     actuated = np.broadcast_to(open_hand(hand), (count, hand.na)).copy()
     lower, upper = actuated_bounds(hand)
-    spread = np.flatnonzero(closing_direction(hand) == 0)
+    spread = np.flatnonzero(closing_directions(hand) == 0)
     values = np.asarray(SPREAD_VALUES)[np.arange(count) % len(SPREAD_VALUES)]
     actuated[:, spread] = np.clip(values[:, None], lower[spread], upper[spread])
     # The palm site on the line through the aim point, far enough back that the hand surely clears the object.
@@ -206,39 +180,3 @@ def _hand_points_root(hand: RobotModel, actuated: np.ndarray) -> np.ndarray:
     samples = hand_surface_points(hand, _START_SPACING)
     poses = body_poses(hand, hand.joints_from_actuated(np.unique(actuated, axis=0)))
     return poses.position[:, samples.body] + np.einsum("bnij,nj->bni", poses.rotation[:, samples.body], samples.local)
-
-
-def closing_direction(hand: RobotModel) -> np.ndarray:
-    """(na,) +1 / -1 / 0 per actuated coordinate: moving it that way brings the fingertips toward the grasp centre.
-
-    The grasp centre is a point ``GRASP_DEPTH`` in front of the palm along the approach axis; a coordinate whose full
-    travel moves the fingertips' mean distance to it by less than a millimetre (a spread) gets 0.
-    """
-    tips = hand.fingertip_sites or hand.contact_sites
-    if not tips:
-        return np.zeros(hand.na)
-    q_open = hand.joints_from_actuated(open_hand(hand))
-    if hand.palm_site is not None:
-        palm = site_poses(hand, q_open, [hand.palm_site])
-        centre = palm.position[0] + GRASP_DEPTH * (palm.rotation[0] @ hand.approach_axis)
-    else:
-        centre = GRASP_DEPTH * hand.approach_axis
-    lower, upper = actuated_bounds(hand)
-    base = open_hand(hand)
-    direction = np.zeros(hand.na)
-    for k in range(hand.na):
-        distances = []
-        for bound in (lower[k], upper[k]):
-            a = base.copy()
-            a[k] = bound if np.isfinite(bound) else base[k]
-            p = site_poses(hand, hand.joints_from_actuated(a), list(tips)).position
-            distances.append(np.linalg.norm(p - centre, axis=1).mean())
-        reference = np.linalg.norm(site_poses(hand, q_open, list(tips)).position - centre, axis=1).mean()
-        gains = reference - np.array(distances)
-        if max(gains) > 1e-3:
-            direction[k] = -1.0 if gains[0] > gains[1] else 1.0
-    return direction
-
-
-GRASP_DEPTH = 0.05
-"""[m] the grasp centre's distance in front of the palm, for :func:`closing_direction`."""

@@ -38,12 +38,12 @@ from synergrasp.generate.closing import close
 from synergrasp.generate.problem import GraspProblem
 from synergrasp.generate.sdf_grid import GridSignedDistance
 from synergrasp.generate.search import DEFAULT_CLEARANCE, approach_clear
-from synergrasp.generate.trials import open_hand
 from synergrasp.grasp.contacts import evaluate_grasps
 from synergrasp.objects import GraspObject, parse_spec
 from synergrasp.parallel import run_tasks
 from synergrasp.progress import ProgressCallback
 from synergrasp.robots import RobotModel, load_robot, site_poses
+from synergrasp.robots.hand_closing import open_hand
 from synergrasp.sim.options import ValidationOptions
 from synergrasp.sim.validate import GraspTester
 

@@ -29,6 +29,8 @@ Sidecar keys (all optional for a user hand)::
     home = { a2 = -0.5, a4 = 1.4 }    # the home posture [rad or m] by joint name (default: the MJCF keyframe
                                       #   "home", else qpos0; joints not named keep that default)
     hand_prefix = "svh_"              # arm_hand: the prefix <attach> gave the hand's names
+    closing_directions = { f1 = -1 }  # hands: the way an actuator closes (1, -1, or 0 to hold it), over the
+                                      #   geometric guess (robots.hand_closing)
 """
 
 from __future__ import annotations
@@ -66,6 +68,7 @@ _SIDECAR_KEYS = {
     "palm_axes",
     "home",
     "hand_prefix",
+    "closing_directions",
 }
 
 
@@ -142,6 +145,8 @@ class RobotModel:
             or None when the sidecar does not say (the fingertip mapping needs them).
         home: (nj,) the home posture [rad or m], within the joint limits.
         hand_prefix: arm_hand: the prefix of the hand's names in the combined model ("" for none).
+        closing_overrides: hands: (actuator, +1 / -1 / 0) pairs of the sidecar's ``closing_directions``, over the
+            geometric guess of :func:`synergrasp.robots.hand_closing.closing_directions`.
     """
 
     name: str
@@ -172,6 +177,7 @@ class RobotModel:
     palm_axes: np.ndarray | None = field(default=None, repr=False)
     home: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]  (always set by compile_model)
     hand_prefix: str = ""
+    closing_overrides: tuple[tuple[str, int], ...] = ()
 
     @property
     def nj(self) -> int:
@@ -472,6 +478,14 @@ def compile_model(
     hand_prefix = meta.get("hand_prefix", "")
     if not isinstance(hand_prefix, str):
         raise ModelError(f"{name}: sidecar hand_prefix must be a string; got {hand_prefix!r}")
+    closing = meta.get("closing_directions", {})
+    if not isinstance(closing, dict):
+        raise ModelError(f"{name}: sidecar closing_directions must be a table of actuator = 1, -1 or 0; "
+                         f"got {closing!r}")
+    _names_of({"names": list(closing)}, "names", m, mujoco.mjtObj.mjOBJ_ACTUATOR, "actuator", m.nu)
+    for actuator, sense in closing.items():
+        if isinstance(sense, bool) or sense not in (1, -1, 0):
+            raise ModelError(f"{name}: sidecar closing_directions {actuator} must be 1, -1 or 0; got {sense!r}")
     backdrivable = meta.get("backdrivable", True)
     if not isinstance(backdrivable, bool):
         raise ModelError(f"{name}: sidecar backdrivable must be true or false; got {backdrivable!r}")
@@ -504,6 +518,7 @@ def compile_model(
         palm_axes=palm_axes,
         home=home,
         hand_prefix=hand_prefix,
+        closing_overrides=tuple((str(a), int(v)) for a, v in closing.items()),
     )
 
 

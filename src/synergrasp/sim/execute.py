@@ -4,13 +4,15 @@ One execution, from ``mj_resetData``:
 
 1. **Pre-grasp.** The hand's base is put at the grasp pose ``T_object_root`` backed off by ``retreat`` along the
    approach axis (the palm site's approach axis of the hand's sidecar), with every closing actuator opened by
-   ``opening`` from the grasp's value (clipped to its range). Posture actuators (the Barrett spread, the SVH thumb
-   opposition and finger spread: the sidecar's ``posture_actuators``) keep the grasp's value throughout.
+   ``opening`` from the grasp's value against its closing direction (clipped to its range;
+   :func:`~synergrasp.robots.hand_closing.closing_directions`). Posture actuators (the Barrett spread, the SVH
+   thumb opposition and finger spread: the sidecar's ``posture_actuators``) and the coordinates that hardly move
+   the fingertips keep the grasp's value throughout.
 2. **Approach.** The mocap target moves in a straight line to the grasp pose in ``approach_time``; the weld drags
    the base along. With ``hold_object`` (default) the object is held at its start pose, as by the support a real
    object rests on, until the settle; without, it is free and the first link to touch it pushes it away.
 3. **Close.** Each closing actuator's servo target moves at constant speed (over ``ramp_fraction`` of
-   ``close_time``) from the pre-grasp to the grasp's value plus ``closing`` (clipped), so a finger that meets the
+   ``close_time``) from the pre-grasp to ``closing`` past the grasp's value in its closing direction (clipped), so a finger that meets the
    object stalls against it and the servo's force limit (the MJCF ``forcerange``) sets the grip.
 4. **TorqueSwitch** (hands with clutches, :attr:`PhysicsScene.switches`): the coupling distal = proximal / 3 is a
    joint equality. A finger is *blocked* when its proximal link is in contact, its proximal servo is saturated
@@ -37,6 +39,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from synergrasp.robots.hand_closing import closing_directions
 from synergrasp.robots.kinematics import site_poses
 from synergrasp.sim.options import ExecutionOptions
 from synergrasp.sim.scene import PhysicsScene
@@ -59,13 +62,6 @@ class Execution:
     switched: np.ndarray
     object_position: np.ndarray
     object_rotation: np.ndarray
-
-
-def closing_mask(scene: PhysicsScene) -> np.ndarray:
-    """(na,) bool per actuated coordinate: driven by an actuator that opens and closes (not a posture one)."""
-    posture = scene.hand.posture_actuators
-    return np.array([mujoco.mj_id2name(scene.model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) not in posture
-                     for a in scene.actuators])
 
 
 def approach_direction(scene: PhysicsScene, joints: np.ndarray) -> np.ndarray:
@@ -117,10 +113,10 @@ def execute_grasp(
     joints = np.asarray(joints, dtype=np.float64)
     mujoco.mj_resetData(model, data)
 
-    mask = closing_mask(scene)
+    direction = closing_directions(hand)
     actuated = hand.actuated_from_joints(joints)
-    opened = hand.clip_actuated(actuated - options.opening * mask)
-    target = hand.clip_actuated(actuated + options.closing * mask)
+    opened = hand.clip_actuated(actuated - options.opening * direction)
+    target = hand.clip_actuated(actuated + options.closing * direction)
     approach = rotation @ approach_direction(scene, joints)
     start = position - options.retreat * approach
 
