@@ -68,6 +68,21 @@ def test_wrapping_grasp_holds_under_gravity_from_all_six_directions(tester, wrap
     assert penetration < tester.options.max_start_penetration  # fingers rest on the surface, palm 2 mm off
 
 
+def test_the_barrett_loaded_by_its_file_gives_the_same_verdicts(barrett, cylinder, wrap_grasp):
+    """Everything the physics knows of the Barrett (its locked worm gears, its TorqueSwitch, its held spread) comes
+    from its MJCF and sidecar, none from its name: loaded by path, the same grasps get the same verdicts."""
+    from synergrasp.robots.model import MODELS_DIR
+
+    position, rotation, joints = wrap_grasp
+    far = position - 0.3 * rotation[:, 2]  # the same posture out of reach: it fails
+    batch = np.stack([position, far]), np.stack([rotation, rotation]), np.stack([joints, joints])
+    by_name = validate_grasps(barrett, cylinder, *batch, chunk=1)
+    by_path = validate_grasps(load_robot(MODELS_DIR / "barrett.xml"), cylinder, *batch, chunk=1)
+    np.testing.assert_array_equal(by_path.success, by_name.success)
+    np.testing.assert_array_equal(by_name.success, [True, False])
+    np.testing.assert_array_equal(by_path.translation_error, by_name.translation_error)
+
+
 def test_hand_embedded_in_the_object_fails_without_being_tested(tester, wrap_grasp):
     position, rotation, joints = wrap_grasp
     inside = position + 0.02 * rotation[:, 2]  # palm 18 mm deep in the cylinder

@@ -482,7 +482,7 @@ def compile_model(
     if not isinstance(closing, dict):
         raise ModelError(f"{name}: sidecar closing_directions must be a table of actuator = 1, -1 or 0; "
                          f"got {closing!r}")
-    _names_of({"names": list(closing)}, "names", m, mujoco.mjtObj.mjOBJ_ACTUATOR, "actuator", m.nu)
+    _names_of(meta, "closing_directions", m, mujoco.mjtObj.mjOBJ_ACTUATOR, "actuator", m.nu)  # the table's keys
     for actuator, sense in closing.items():
         if isinstance(sense, bool) or sense not in (1, -1, 0):
             raise ModelError(f"{name}: sidecar closing_directions {actuator} must be 1, -1 or 0; got {sense!r}")
