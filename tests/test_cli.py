@@ -137,3 +137,23 @@ print(json.dumps(loaded))
     loaded = json.loads(result.stdout)
     assert "mnn train" in loaded and "demo" in loaded and len(loaded) > 15
     assert {command: modules for command, modules in loaded.items() if modules} == {}
+
+
+def test_command_defaults_are_the_library_defaults():
+    """The defaults typed in the parsers (which load no MuJoCo) are those of the functions they call."""
+    import inspect
+
+    from synergrasp.cli.main import build_parser
+    from synergrasp.demonstration.synthetic import synthesize_demonstrations
+    from synergrasp.ensemble.grasp_networks import train_grasp_networks
+    from synergrasp.generate import generate_grasps
+
+    parser = build_parser()
+    generate = parser.parse_args(["generate", "--out", "g.h5"])
+    defaults = inspect.signature(generate_grasps).parameters
+    assert (generate.positions, generate.orientations) == (defaults["positions"].default,
+                                                          defaults["orientations"].default)
+    demonstrate = parser.parse_args(["demonstrate", "--out", "d"])
+    assert demonstrate.subjects == inspect.signature(synthesize_demonstrations).parameters["n_subjects"].default
+    train = parser.parse_args(["mnn", "train", "robot_grasps.h5", "--out", "mnn.h5"])
+    assert train.nets == inspect.signature(train_grasp_networks).parameters["n_networks"].default

@@ -9,8 +9,8 @@ import argparse
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("demonstrate", help="synthetic human demonstrations: hand HDF5 + MVNX arm files")
     parser.add_argument("--out", required=True, help="output folder")
-    parser.add_argument("--subjects", type=int, default=5, help="number of subjects (default 5)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--subjects", type=int, default=5, help="number of subjects (default %(default)s)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default %(default)s)")
     parser.add_argument("--quiet", action="store_true", help="no summary line")
     parser.set_defaults(handler=run_demonstrate)
 

@@ -20,8 +20,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--hand", default="barrett", help="built-in hand or MJCF path (default barrett)")
     parser.add_argument("--object", default="spray_flask", help="built-in object, spec or mesh path (default spray_flask)")
-    parser.add_argument("--positions", type=int, default=5, help="start positions (default 5)")
-    parser.add_argument("--orientations", type=int, default=637, help="start orientations (default 637)")
+    parser.add_argument("--positions", type=int, default=5, help="start positions (default %(default)s)")
+    parser.add_argument("--orientations", type=int, default=637, help="start orientations (default %(default)s)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--restarts", type=int, default=7,
                         help="re-tries of a failed trial from its start rolled 45 deg about the approach (default 7)")

@@ -37,7 +37,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="BIC that chooses K: standard (every free parameter, default) or paper (-2 ln L + K ln n)")
     parser.add_argument("--search", choices=("grid", "coarse-to-fine"), default="grid",
                         help="grid fits every K (the whole BIC curve); coarse-to-fine about half of them")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the k-means initialization (default 0)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the k-means initialization (default %(default)s)")
     parser.add_argument("--workers", type=int, default=None, help="processes of the BIC sweep (default: all cores)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument("--quiet", action="store_true", help="no progress output")

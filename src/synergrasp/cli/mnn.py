@@ -18,7 +18,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train = commands.add_parser("train", help="train the hand and arm ensembles on a robot grasp file")
     train.add_argument("grasps", help="robot grasp file written by 'synergrasp map'")
     train.add_argument("--out", required=True, help="model file to write (.h5)")
-    train.add_argument("--nets", type=int, default=50, help="networks per ensemble (default 50)")
+    train.add_argument("--nets", type=int, default=50, help="networks per ensemble (default %(default)s)")
     train.add_argument("--activation", choices=ACTIVATIONS, default="tansig", help="hidden transfer function")
     train.add_argument("--held-out", type=float, default=HELD_OUT_FRACTION,
                        help=f"share of each family's objects kept out of training (default {HELD_OUT_FRACTION})")

@@ -21,7 +21,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--joints", type=float, nargs="+", metavar="Q",
                         help="joint values [rad], all joints in MJCF order, or the actuated ones only")
     parser.add_argument("--grasps", metavar="FILE", help="grasp file (HDF5) to take the pose from")
-    parser.add_argument("--index", type=int, default=0, help="row of --grasps to render (default 0)")
+    parser.add_argument("--index", type=int, default=0, help="row of --grasps to render (default %(default)s)")
     parser.add_argument("--width", type=int, default=640)
     parser.add_argument("--height", type=int, default=480)
     parser.add_argument("--azimuth", type=float, default=135.0, help="camera azimuth [deg]")

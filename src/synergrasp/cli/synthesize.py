@@ -19,7 +19,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--trials", type=int, default=None, help="number of trials (default: paper 2's 100)")
     parser.add_argument("--radius", type=float, default=None,
                         help="radius of the ball of start points [m] (default: paper 2's 0.4)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the start poses (default 0)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the start poses (default %(default)s)")
     parser.add_argument("--max-iterations", type=int, default=None,
                         help="ascent steps after which a trial stops (synergy method; default: AscentOptions')")
     parser.add_argument("--projection-radius", type=float, default=None,
