@@ -18,6 +18,9 @@ def _components(text: str) -> int | str:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    from synergrasp.graspable.paper import DEFAULT_COMPONENT_RANGE, PAPER_SYNERGIES  # no scikit-learn: numbers only
+
+    low, high = DEFAULT_COMPONENT_RANGE
     parser = subparsers.add_parser(
         "learn",
         help="learn synergies and a graspable space (GMM) from a grasp file",
@@ -28,11 +31,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--method", choices=("synergy", "gmr"), default="synergy",
                         help="synergy: paper 2's model (default); gmr: GMM over joints + GMR baseline")
     parser.add_argument("--synergies", type=int, default=None, metavar="NS",
-                        help="synergies kept (synergy method; default: paper 2's 3)")
+                        help=f"synergies kept (synergy method; default: paper 2's {PAPER_SYNERGIES})")
     parser.add_argument("--components", type=_components, default="auto", metavar="auto|K",
                         help="number of Gaussians: auto (BIC over --component-range, default) or K")
     parser.add_argument("--component-range", type=int, nargs=2, default=None, metavar=("KMIN", "KMAX"),
-                        help="inclusive range of K for the BIC sweep (default: 1 to 30)")
+                        help=f"inclusive range of K for the BIC sweep (default: {low} to {high})")
     parser.add_argument("--criterion", choices=("standard", "paper"), default="standard",
                         help="BIC that chooses K: standard (every free parameter, default) or paper (-2 ln L + K ln n)")
     parser.add_argument("--search", choices=("grid", "coarse-to-fine"), default="grid",
@@ -47,7 +50,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run_learn(args: argparse.Namespace) -> int:
     from synergrasp.graspable.files import model_to_data
-    from synergrasp.graspable.learning import DEFAULT_COMPONENT_RANGE, PAPER_SYNERGIES, learn_grasp_model, learn_summary
+    from synergrasp.graspable.learning import learn_grasp_model, learn_summary
+    from synergrasp.graspable.paper import DEFAULT_COMPONENT_RANGE, PAPER_SYNERGIES
     from synergrasp.io import read_grasps, write_model
 
     if args.method == "gmr" and args.synergies is not None:

@@ -8,6 +8,8 @@ from synergrasp.cli.output import progress, print_json
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    from synergrasp.graspable.paper import PAPER_START_RADIUS, PAPER_TRIALS  # no scikit-learn: the numbers only
+
     parser = subparsers.add_parser(
         "synthesize",
         help="synthesize grasps from a model file (paper 2's protocol) into a grasp file",
@@ -16,9 +18,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "method is read from the model file). Every final grasp gets the exact checks on the model's object.",
     )
     parser.add_argument("model", metavar="MODEL.h5", help="model file (from synergrasp learn)")
-    parser.add_argument("--trials", type=int, default=None, help="number of trials (default: paper 2's 100)")
+    parser.add_argument("--trials", type=int, default=None, help=f"number of trials (default: paper 2's {PAPER_TRIALS})")
     parser.add_argument("--radius", type=float, default=None,
-                        help="radius of the ball of start points [m] (default: paper 2's 0.4)")
+                        help=f"radius of the ball of start points [m] (default: paper 2's {PAPER_START_RADIUS:g})")
     parser.add_argument("--seed", type=int, default=0, help="seed of the start poses (default %(default)s)")
     parser.add_argument("--max-iterations", type=int, default=None,
                         help="ascent steps after which a trial stops (synergy method; default: AscentOptions')")
@@ -38,9 +40,9 @@ def run_synthesize(args: argparse.Namespace) -> int:
     from synergrasp.cli.evaluate import print_evaluation
     from synergrasp.errors import InvalidParameterError
     from synergrasp.graspable.files import model_from_data
-    from synergrasp.graspable.protocol import PAPER_START_RADIUS
+    from synergrasp.graspable.paper import PAPER_START_RADIUS, PAPER_TRIALS
     from synergrasp.graspable.synthesis import AscentOptions, SynthesisOptions
-    from synergrasp.graspable.synthesis_run import PAPER_TRIALS, refine_run, synthesize_grasps, tolerances_from_attrs
+    from synergrasp.graspable.synthesis_run import refine_run, synthesize_grasps, tolerances_from_attrs
     from synergrasp.graspable.tables import evaluation_table
     from synergrasp.io import read_model, write_grasps
     from synergrasp.objects import get_object

@@ -7,7 +7,7 @@ ensemble, and their use from object size and grasp type to hand and arm synergy 
   :func:`nguyen_widrow`, :class:`LMSettings`, :func:`train_lm`, :func:`damped_step`.
 """
 
-from importlib import import_module
+from synergrasp._lazy import lazy_attributes
 
 _HOMES = {
     "DIVISION": "division", "divide_rand": "division",
@@ -24,13 +24,6 @@ _HOMES = {
 of the package (the command line's help) does not load scikit-learn with the estimator."""
 
 
-def __getattr__(name: str) -> object:
-    home = _HOMES.get(name)
-    if home is None:
-        raise AttributeError(f"module 'synergrasp.ensemble' has no attribute {name!r}")
-    value = getattr(import_module(f"synergrasp.ensemble.{home}"), name)
-    globals()[name] = value
-    return value
-
+__getattr__ = lazy_attributes("synergrasp.ensemble", _HOMES)
 
 __all__ = sorted(_HOMES)

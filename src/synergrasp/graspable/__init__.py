@@ -1,38 +1,25 @@
 """The graspable space of paper 2: a GMM over grasp features, BIC selection, a threshold, likelihood-ascent
-synthesis, and the joint-space GMM + GMR baseline (Huang et al., ICRA 2013)."""
+synthesis, and the joint-space GMM + GMR baseline (Huang et al., ICRA 2013).
 
-from synergrasp.graspable.features import joint_feature_names, pose_features, synergy_feature_names
-from synergrasp.graspable.gmr import GaussianMixtureRegression
-from synergrasp.graspable.mixture import GaussianMixtureDensity, paper_bic, standard_bic
-from synergrasp.graspable.model import GMRGraspModel, SynergyGraspModel, model_from_arrays
-from synergrasp.graspable.protocol import (
-    SynthesisMetrics,
-    initial_poses,
-    joints_within_limits,
-    palm_facing_rotation,
-    synthesis_metrics,
-)
-from synergrasp.graspable.space import GraspableSpace
-from synergrasp.graspable.synthesis import AscentOptions, SynthesisOptions, SynthesisResult
+A public name is imported from its module when first used, so that importing one module of the package (the
+protocol numbers of :mod:`.paper` that the command line's help quotes) does not load scikit-learn.
+"""
 
-__all__ = [
-    "AscentOptions",
-    "GMRGraspModel",
-    "GaussianMixtureDensity",
-    "GaussianMixtureRegression",
-    "GraspableSpace",
-    "SynergyGraspModel",
-    "SynthesisMetrics",
-    "SynthesisOptions",
-    "SynthesisResult",
-    "initial_poses",
-    "joint_feature_names",
-    "joints_within_limits",
-    "model_from_arrays",
-    "palm_facing_rotation",
-    "paper_bic",
-    "pose_features",
-    "standard_bic",
-    "synergy_feature_names",
-    "synthesis_metrics",
-]
+from synergrasp._lazy import lazy_attributes
+
+_HOMES = {
+    **{name: "features" for name in ("joint_feature_names", "pose_features", "synergy_feature_names")},
+    "GaussianMixtureRegression": "gmr",
+    **{name: "mixture" for name in ("GaussianMixtureDensity", "paper_bic", "standard_bic")},
+    **{name: "model" for name in ("GMRGraspModel", "SynergyGraspModel", "model_from_arrays")},
+    **{name: "protocol" for name in ("SynthesisMetrics", "initial_poses", "joints_within_limits",
+                                     "palm_facing_rotation", "synthesis_metrics")},
+    "GraspableSpace": "space",
+    **{name: "synthesis" for name in ("AscentOptions", "SynthesisOptions", "SynthesisResult")},
+}
+"""Where each public name lives."""
+
+
+__getattr__ = lazy_attributes("synergrasp.graspable", _HOMES)
+
+__all__ = sorted(_HOMES)

@@ -11,12 +11,10 @@ from synergrasp._validation import check_choice, check_int
 from synergrasp.errors import InvalidParameterError
 from synergrasp.grasp.record import GraspSet
 from synergrasp.graspable.model import METHODS, SYNERGY_METHOD, GMRGraspModel, GraspModel, SynergyGraspModel
+from synergrasp.graspable.paper import DEFAULT_COMPONENT_RANGE, PAPER_SYNERGIES
 from synergrasp.graspable.space import CRITERIA, SEARCHES, GraspableSpace
 from synergrasp.progress import ProgressCallback
 from synergrasp.synergy import SynergyBasis
-
-PAPER_SYNERGIES = 3  # paper 2 keeps three synergies for the Barrett hand
-DEFAULT_COMPONENT_RANGE = (1, 30)
 
 
 def learn_grasp_model(

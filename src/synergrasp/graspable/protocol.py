@@ -14,9 +14,9 @@ import numpy as np
 
 from synergrasp._validation import as_batch, check_int, check_positive
 from synergrasp.errors import InvalidParameterError
+from synergrasp.graspable.paper import PAPER_START_RADIUS
 from synergrasp.graspable.synthesis import SynthesisResult
 
-PAPER_START_RADIUS = 0.4  # [m], paper 2, section V
 
 
 def perpendicular_basis(direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -22,12 +22,12 @@ from synergrasp.grasp.contacts import Tolerances, evaluate_grasps
 from synergrasp.grasp.record import GraspSet
 from synergrasp.graspable.features import joint_feature_names, pose_features, synergy_feature_names
 from synergrasp.graspable.model import GraspModel
-from synergrasp.graspable.protocol import PAPER_START_RADIUS, initial_poses
+from synergrasp.graspable.paper import PAPER_START_RADIUS, PAPER_TRIALS
+from synergrasp.graspable.protocol import initial_poses
 from synergrasp.graspable.synthesis import SynthesisOptions, SynthesisResult
 from synergrasp.robots.kinematics import site_poses
 from synergrasp.robots.model import RobotModel
 
-PAPER_TRIALS = 100  # paper 2, section V
 CHECK_CHUNK = 64  # grasps per call of the exact checks (progress granularity)
 
 # Attributes of a synthesized grasp file that the evaluation reads back.

@@ -24,6 +24,7 @@ from synergrasp.grasp.record import GraspSet
 from synergrasp.graspable.files import model_from_data, model_to_data
 from synergrasp.graspable.learning import learn_grasp_model, learn_summary
 from synergrasp.graspable.model import GMR_METHOD
+from synergrasp.graspable.paper import DEFAULT_COMPONENT_RANGE, PAPER_START_RADIUS, PAPER_TRIALS
 from synergrasp.graspable.projection import position_projection
 from synergrasp.graspable.synthesis_run import object_center, synthesize_grasps
 from synergrasp.graspable.tables import generation_table, synthesis_table
@@ -74,11 +75,11 @@ class Paper2Settings:
     object: str = "spray_flask"
     positions: int = 5
     orientations: int = 637
-    trials: int = 100
-    radius: float = 0.4
+    trials: int = PAPER_TRIALS
+    radius: float = PAPER_START_RADIUS
     seed: int = 0
     validate_generated: int = 300
-    component_range: tuple[int, int] = (1, 30)
+    component_range: tuple[int, int] = DEFAULT_COMPONENT_RANGE
     workers: int | None = None
 
 
