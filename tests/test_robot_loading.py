@@ -85,6 +85,17 @@ def test_the_arm_of_an_arm_with_a_hand_is_the_palm_sites_chain():
     assert robot.hand_prefix == "svh_" and load_robot("barrett").palm_axes is None
 
 
+def test_a_misnamed_sidecar_is_an_error_not_ignored(tmp_path):
+    path = tmp_path / "right_hand.xml"
+    path.write_text(USER_HAND)
+    (tmp_path / "hand.synergrasp.toml").write_text('palm_site = "palm_centre"\n')
+    with pytest.raises(ModelError, match="right_hand.xml has no sidecar .* hand.synergrasp.toml beside it belongs "
+                                         "to no MJCF file"):
+        load_robot(path)
+    (tmp_path / "hand.xml").write_text(USER_HAND)  # now it is hand.xml's: right_hand.xml gets the defaults
+    assert load_robot(path).palm_site is None and load_robot(tmp_path / "hand.xml").palm_site == "palm_centre"
+
+
 def test_user_hand_without_sidecar_gets_defaults(tmp_path):
     path = tmp_path / "gripper.xml"
     path.write_text(USER_HAND)

@@ -379,9 +379,18 @@ def _load_sidecar(path: Path | None) -> dict:
 
 
 def _find_sidecar(mjcf_path: Path) -> Path | None:
+    """``<file>.synergrasp.toml`` or ``<file>.toml`` beside the MJCF file, or None. A ``*.synergrasp.toml`` beside it
+    that belongs to no MJCF file there (a misnamed sidecar, which would be ignored silently) is a ModelError."""
     for candidate in (mjcf_path.with_suffix(".synergrasp.toml"), mjcf_path.with_suffix(".toml")):
         if candidate.is_file():
             return candidate
+    orphans = sorted(side.name for side in mjcf_path.parent.glob("*.synergrasp.toml")
+                     if not any(side.with_name(side.name.removesuffix(".synergrasp.toml") + suffix).is_file()
+                                for suffix in (".xml", ".mjcf")))
+    if orphans:
+        raise ModelError(f"{mjcf_path.name} has no sidecar ({mjcf_path.with_suffix('.synergrasp.toml').name}), but "
+                         f"{', '.join(orphans)} beside it belongs to no MJCF file; rename it to go with "
+                         f"{mjcf_path.name}")
     return None
 
 
