@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -165,3 +167,91 @@ def test_unknown_name_lists_the_builtins_and_bad_files_fail_clearly(tmp_path):
     )
     with pytest.raises(ModelError, match="only hinge and slide joints"):
         load_robot(ball)
+
+
+SITES_SIDECAR = '''palm_site = "palm_frame"
+fingertip_sites = ["left_end", "right_end"]
+contact_sites = ["left_end", "right_end"]
+[sites.palm_frame]
+body = "palm_body"
+pos = [0.0, 0.0, 0.01]
+[sites.left_end]
+body = "left"
+pos = [0.0, 0.0, 0.058]
+quat = [0.0, 2.0, 0.0, 0.0]
+[sites.right_end]
+body = "right"
+pos = [0.0, 0.0, 0.058]
+'''
+
+
+def test_sidecar_sites_by_body_and_offset_agree_with_mujoco(tmp_path):
+    """A hand without the sites the tool needs names them by body + offset in its sidecar, the MJCF untouched."""
+    import mujoco
+
+    from synergrasp.objects import get_object
+    from synergrasp.robots import site_poses
+    from synergrasp.sim.scene import physics_scene
+
+    path = tmp_path / "gripper.xml"
+    path.write_text(USER_HAND.replace('<site name="left_tip" pos="0 0 .058"/>', "").replace(
+        '<site name="right_tip" pos="0 0 .058"/>', "").replace('<site name="palm_centre" pos="0 0 .01"/>', ""))
+    (tmp_path / "gripper.toml").write_text(SITES_SIDECAR)
+    hand = load_robot(path)
+    assert hand.palm_site == "palm_frame" and hand.fingertip_sites == ("left_end", "right_end")
+    q = np.array([[0.3, 0.3]])
+    ours = site_poses(hand, q, ["palm_frame", "left_end", "right_end"])
+    data = mujoco.MjData(hand.mj_model)
+    data.qpos[:] = q[0]
+    mujoco.mj_kinematics(hand.mj_model, data)
+    for k, name in enumerate(("palm_frame", "left_end", "right_end")):
+        site = hand.mj_model.site(name)
+        np.testing.assert_allclose(ours.position[0, k], data.site_xpos[site.id], atol=1e-12)
+        np.testing.assert_allclose(ours.rotation[0, k], data.site_xmat[site.id].reshape(3, 3), atol=1e-12)
+    np.testing.assert_allclose(hand.mj_model.site("left_end").quat, [0.0, 1.0, 0.0, 0.0])  # normalized
+    scene = physics_scene(hand, get_object("sphere:diameter=0.04"))  # the scene is built with the sites too
+    assert mujoco.mj_name2id(scene.model, mujoco.mjtObj.mjOBJ_SITE, "palm_frame") >= 0
+
+
+@pytest.mark.parametrize(("sites", "error", "message"), [
+    ('[sites.s]\nbody = "elbow"\n', NotFoundError, "unknown body 'elbow'"),
+    ('[sites.left_tip]\nbody = "left"\n', ModelError, "sidecar site 'left_tip' is a site of the MJCF already"),
+    ('[sites.s]\nbody = "left"\npos = [0, 1]\n', ModelError, "sites.s needs pos = 3 finite numbers"),
+    ('[sites.s]\nbody = "left"\nquat = [0, 0, 0, 0]\n', ModelError, "not all zero"),
+    ('[sites.s]\nbody = "left"\nfoot = 1\n', ModelError, "sites.s must be"),
+    ('sites = 3\n', ModelError, "sidecar sites must be a table"),
+])
+def test_sidecar_site_errors(tmp_path, sites, error, message):
+    path = tmp_path / "gripper.xml"
+    path.write_text(USER_HAND)
+    (tmp_path / "gripper.toml").write_text(sites)
+    with pytest.raises(error, match=message):
+        load_robot(path)
+
+
+def test_a_shipped_allegro_gets_its_frames_from_a_sidecar_alone(tmp_path):
+    """The Allegro of ../shared/ecosystem as shipped has no site at all; a sidecar passed by path gives it a palm
+    frame and fingertips on its tip bodies, and MuJoCo puts them where the tool does."""
+    import mujoco
+
+    from synergrasp.robots import site_poses
+
+    mjcf = Path(__file__).resolve().parents[2] / "shared" / "ecosystem" / "hands" / "wonik_allegro" / "right_hand.xml"
+    if not mjcf.is_file():
+        pytest.skip("the shared ecosystem hands are not on this machine")
+    tips = ["ff_tip", "mf_tip", "rf_tip", "th_tip"]
+    sidecar = tmp_path / "allegro.toml"
+    sidecar.write_text('palm_site = "palm_frame"\nfingertip_sites = [' + ", ".join(f'"{t}_site"' for t in tips)
+                       + ']\n[sites.palm_frame]\nbody = "palm"\npos = [0.0, 0.0, 0.0]\n'
+                       + "".join(f'[sites.{t}_site]\nbody = "{t}"\n' for t in tips))
+    hand = load_robot(mjcf, sidecar=sidecar)
+    assert hand.mj_model.nsite == 5 and hand.fingertip_sites == tuple(f"{t}_site" for t in tips)
+    q = np.random.default_rng(0).uniform(hand.joint_lower, hand.joint_upper)
+    ours = site_poses(hand, q[None], list(hand.fingertip_sites)).position[0]
+    data = mujoco.MjData(hand.mj_model)
+    data.qpos[[hand.mj_model.joint(n).qposadr[0] for n in hand.joint_names]] = q
+    mujoco.mj_kinematics(hand.mj_model, data)
+    root = hand.mj_model.body(hand.root_body).id  # ours are in the root body frame
+    expected = (data.site_xpos[[hand.mj_model.site(s).id for s in hand.fingertip_sites]] - data.xpos[root]) \
+        @ data.xmat[root].reshape(3, 3)
+    np.testing.assert_allclose(ours, expected, atol=1e-9)

@@ -31,6 +31,10 @@ Sidecar keys (all optional for a user hand)::
     hand_prefix = "svh_"              # arm_hand: the prefix <attach> gave the hand's names
     closing_directions = { f1 = -1 }  # hands: the way an actuator closes (1, -1, or 0 to hold it), over the
                                       #   geometric guess (robots.hand_closing)
+    [sites.palm]                      # sites the MJCF lacks, by body + offset (a frame for palm_site and the
+    body = "base"                     #   other site keys): pos [m] and quat (w, x, y, z) in the body frame
+    pos = [0.0, 0.0, 0.09]
+    quat = [1.0, 0.0, 0.0, 0.0]
 """
 
 from __future__ import annotations
@@ -69,6 +73,7 @@ _SIDECAR_KEYS = {
     "home",
     "hand_prefix",
     "closing_directions",
+    "sites",
 }
 
 
@@ -147,6 +152,8 @@ class RobotModel:
         hand_prefix: arm_hand: the prefix of the hand's names in the combined model ("" for none).
         closing_overrides: hands: (actuator, +1 / -1 / 0) pairs of the sidecar's ``closing_directions``, over the
             geometric guess of :func:`synergrasp.robots.hand_closing.closing_directions`.
+        sidecar_sites: the sites the sidecar adds to the MJCF, (name, body, pos (3,) [m], quat (4,)); every scene
+            built from the MJCF file adds them too (:func:`add_sidecar_sites`).
     """
 
     name: str
@@ -178,6 +185,7 @@ class RobotModel:
     home: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]  (always set by compile_model)
     hand_prefix: str = ""
     closing_overrides: tuple[tuple[str, int], ...] = ()
+    sidecar_sites: tuple[tuple[str, str, tuple[float, ...], tuple[float, ...]], ...] = ()
 
     @property
     def nj(self) -> int:
@@ -481,7 +489,8 @@ def compile_model(
         palm_axes = np.asarray(palm_axes, dtype=np.float64)
         if (palm_axes.shape != (3, 3) or not np.allclose(palm_axes.T @ palm_axes, np.eye(3), atol=1e-9)
                 or np.linalg.det(palm_axes) < 0):
-            raise ModelError(f"{name}: sidecar palm_axes must be 3 rows of a rotation matrix; got {meta['palm_axes']!r}")
+            raise ModelError(f"{name}: sidecar palm_axes must be 3 rows of a rotation matrix; "
+                             f"got {meta['palm_axes']!r}")
         palm_axes = _readonly(palm_axes)
     home = _home(meta.get("home", {}), m, name, joint_ids, lower, upper)
     hand_prefix = meta.get("hand_prefix", "")
@@ -528,6 +537,7 @@ def compile_model(
         home=home,
         hand_prefix=hand_prefix,
         closing_overrides=tuple((str(a), int(v)) for a, v in closing.items()),
+        sidecar_sites=parse_sidecar_sites(meta, name),
     )
 
 
@@ -552,6 +562,42 @@ def _home(named: object, m: mujoco.MjModel, name: str, joint_ids: list[int], low
     return _readonly(home)
 
 
+def parse_sidecar_sites(meta: dict, name: str) -> tuple[tuple[str, str, tuple[float, ...], tuple[float, ...]], ...]:
+    """The sidecar's ``sites`` table as (site, body, pos (3,) [m], quat (4,), normalized) entries, checked."""
+    table = meta.get("sites", {})
+    entry_form = "{ body = NAME, pos = [x, y, z], quat = [w, x, y, z] }"
+    if not isinstance(table, dict):
+        raise ModelError(f"{name}: sidecar sites must be a table of site = {entry_form}; got {table!r}")
+    entries = []
+    for site, entry in table.items():
+        if (not isinstance(entry, dict) or not isinstance(entry.get("body"), str)
+                or set(entry) - {"body", "pos", "quat"}):
+            raise ModelError(f"{name}: sidecar sites.{site} must be {entry_form}; got {entry!r}")
+        try:
+            pos = np.asarray(entry.get("pos", (0.0, 0.0, 0.0)), dtype=np.float64)
+            quat = np.asarray(entry.get("quat", (1.0, 0.0, 0.0, 0.0)), dtype=np.float64)
+        except (TypeError, ValueError):
+            pos = quat = np.full(1, np.nan)
+        if (pos.shape != (3,) or quat.shape != (4,) or not (np.all(np.isfinite(pos)) and np.all(np.isfinite(quat)))
+                or np.linalg.norm(quat) == 0):
+            raise ModelError(f"{name}: sidecar sites.{site} needs pos = 3 finite numbers [m] and quat = 4 finite "
+                             f"numbers, not all zero; got {entry!r}")
+        entries.append((str(site), entry["body"], tuple(float(v) for v in pos),
+                        tuple(float(v) for v in quat / np.linalg.norm(quat))))
+    return tuple(entries)
+
+
+def add_sidecar_sites(spec: mujoco.MjSpec, sites: tuple, name: str) -> None:
+    """Add the sidecar's sites (:func:`parse_sidecar_sites`) to the bodies of ``spec``."""
+    for site, body, pos, quat in sites:
+        parent = spec.body(body)
+        if parent is None or body == "world":
+            raise NotFoundError("body", body, [b.name for b in spec.bodies[1:] if b.name])
+        if spec.site(site) is not None:
+            raise ModelError(f"{name}: sidecar site {site!r} is a site of the MJCF already; give it another name")
+        parent.add_site(name=site, pos=list(pos), quat=list(quat))
+
+
 def _names_of(meta: dict, key: str, m: mujoco.MjModel, kind: mujoco.mjtObj, label: str, count: int) -> tuple[str, ...]:
     """The sidecar's name or list of names ``key`` of MJCF elements of ``kind``, each checked to exist
     (NotFoundError)."""
@@ -563,9 +609,14 @@ def _names_of(meta: dict, key: str, m: mujoco.MjModel, kind: mujoco.mjtObj, labe
     return names
 
 
-def _compile_file(path: Path) -> mujoco.MjModel:
+def _compile_file(path: Path, sites: tuple = (), name: str = "") -> mujoco.MjModel:
+    """The compiled MJCF file, with the sidecar's ``sites`` added (through ``MjSpec``) when it has any."""
     try:
-        return mujoco.MjModel.from_xml_path(str(path))
+        if not sites:
+            return mujoco.MjModel.from_xml_path(str(path))
+        spec = mujoco.MjSpec.from_file(str(path))
+        add_sidecar_sites(spec, sites, name)
+        return spec.compile()
     except ValueError as error:
         message = " ".join(str(error).split())
         raise ModelError(f"MJCF {path} does not compile: {message}") from None
@@ -601,7 +652,9 @@ def load_robot(name_or_path: str | Path, *, sidecar: str | Path | None = None) -
     sidecar_path = Path(sidecar).expanduser() if sidecar is not None else _find_sidecar(path)
     if sidecar_path is not None and not sidecar_path.is_file():
         raise ModelError(f"sidecar {sidecar_path} does not exist")
-    return compile_model(_compile_file(path), name=text, mjcf_path=path.resolve(), sidecar=_load_sidecar(sidecar_path))
+    meta = _load_sidecar(sidecar_path)
+    sites = parse_sidecar_sites(meta, text)
+    return compile_model(_compile_file(path, sites, text), name=text, mjcf_path=path.resolve(), sidecar=meta)
 
 
 _CACHE: dict[str, RobotModel] = {}
@@ -610,7 +663,7 @@ _CACHE: dict[str, RobotModel] = {}
 def _load_cached(name: str) -> RobotModel:
     if name not in _CACHE:
         path = MODELS_DIR / f"{name}.xml"
-        _CACHE[name] = compile_model(
-            _compile_file(path), name=name, mjcf_path=path.resolve(), sidecar=_load_sidecar(MODELS_DIR / f"{name}.toml")
-        )
+        meta = _load_sidecar(MODELS_DIR / f"{name}.toml")
+        _CACHE[name] = compile_model(_compile_file(path, parse_sidecar_sites(meta, name), name), name=name,
+                                     mjcf_path=path.resolve(), sidecar=meta)
     return _CACHE[name]

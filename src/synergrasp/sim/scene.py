@@ -19,7 +19,7 @@ from synergrasp._validation import check_choice, check_int, check_positive
 from synergrasp.errors import ModelError, NotFoundError
 from synergrasp.objects.base import GraspObject
 from synergrasp.objects.mujoco_geometry import GeomRecord
-from synergrasp.robots.model import RobotModel, body_descends_from
+from synergrasp.robots.model import RobotModel, add_sidecar_sites, body_descends_from
 from synergrasp.sim.options import (DEFAULT_CONDIM, DEFAULT_DENSITY, DEFAULT_FRICTION, DEFAULT_NOSLIP_ITERATIONS,
                                     DEFAULT_TIMESTEP)
 from synergrasp.spatial import matrix_to_quat
@@ -62,10 +62,12 @@ class Scene:
 
 
 def hand_spec(hand: RobotModel) -> mujoco.MjSpec:
-    """A fresh, editable ``MjSpec`` of the hand's MJCF file."""
+    """A fresh, editable ``MjSpec`` of the hand's MJCF file, with the sites its sidecar adds."""
     if hand.mjcf_path is None:
         raise ModelError(f"{hand.name}: a scene needs a robot loaded from an MJCF file")
-    return mujoco.MjSpec.from_file(str(hand.mjcf_path))
+    spec = mujoco.MjSpec.from_file(str(hand.mjcf_path))
+    add_sidecar_sites(spec, hand.sidecar_sites, hand.name)
+    return spec
 
 
 def add_object(
