@@ -125,6 +125,12 @@ SIDECAR_ERRORS = [
     ("home = { elbow = 0.5 }\n", NotFoundError, "unknown joint 'elbow'"),
     ("home = 0.5\n", ModelError, "home must be a table of joint = value"),
     ("hand_prefix = 3\n", ModelError, "hand_prefix must be a string"),
+    ('[sites.s]\nbody = "elbow"\n', NotFoundError, "unknown body 'elbow'"),
+    ('[sites.left_tip]\nbody = "left"\n', ModelError, "sidecar site 'left_tip' is a site of the MJCF already"),
+    ('[sites.s]\nbody = "left"\npos = [0, 1]\n', ModelError, "sites.s needs pos = 3 finite numbers"),
+    ('[sites.s]\nbody = "left"\nquat = [0, 0, 0, 0]\n', ModelError, "not all zero"),
+    ('[sites.s]\nbody = "left"\nfoot = 1\n', ModelError, "sites.s must be"),
+    ('sites = 3\n', ModelError, "sidecar sites must be a table"),
 ]
 
 
@@ -211,22 +217,6 @@ def test_sidecar_sites_by_body_and_offset_agree_with_mujoco(tmp_path):
     np.testing.assert_allclose(hand.mj_model.site("left_end").quat, [0.0, 1.0, 0.0, 0.0])  # normalized
     scene = physics_scene(hand, get_object("sphere:diameter=0.04"))  # the scene is built with the sites too
     assert mujoco.mj_name2id(scene.model, mujoco.mjtObj.mjOBJ_SITE, "palm_frame") >= 0
-
-
-@pytest.mark.parametrize(("sites", "error", "message"), [
-    ('[sites.s]\nbody = "elbow"\n', NotFoundError, "unknown body 'elbow'"),
-    ('[sites.left_tip]\nbody = "left"\n', ModelError, "sidecar site 'left_tip' is a site of the MJCF already"),
-    ('[sites.s]\nbody = "left"\npos = [0, 1]\n', ModelError, "sites.s needs pos = 3 finite numbers"),
-    ('[sites.s]\nbody = "left"\nquat = [0, 0, 0, 0]\n', ModelError, "not all zero"),
-    ('[sites.s]\nbody = "left"\nfoot = 1\n', ModelError, "sites.s must be"),
-    ('sites = 3\n', ModelError, "sidecar sites must be a table"),
-])
-def test_sidecar_site_errors(tmp_path, sites, error, message):
-    path = tmp_path / "gripper.xml"
-    path.write_text(USER_HAND)
-    (tmp_path / "gripper.toml").write_text(sites)
-    with pytest.raises(error, match=message):
-        load_robot(path)
 
 
 def test_a_shipped_allegro_gets_its_frames_from_a_sidecar_alone(tmp_path):
