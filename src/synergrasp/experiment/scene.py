@@ -180,7 +180,8 @@ def _table_scene(model: mujoco.MjModel, robot: RobotModel, position: np.ndarray,
     joint = lambda name: ids(mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
     arm_joints = robot.chain_joints(robot.palm_site)
     arm_servos = _arm_servos(robot)
-    hand_actuators = [n for a, n in enumerate(robot.actuator_names) if a not in arm_servos]
+    hand_servos = [a for a in range(len(robot.actuator_names)) if a not in arm_servos]  # the robot's actuators keep
+    hand_actuators = [robot.actuator_names[a] for a in hand_servos]  # their ids in the scene, which appends its own
     motor_names = tuple(n.removeprefix(robot.hand_prefix) for n in hand_actuators)
     object_body = ids(mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
     object_joint = int(model.body_jntadr[object_body])
@@ -192,9 +193,9 @@ def _table_scene(model: mujoco.MjModel, robot: RobotModel, position: np.ndarray,
         arm_joints=arm_joints,
         arm_qpos=np.array([model.jnt_qposadr[joint(n)] for n in arm_joints]),
         arm_dof=np.array([model.jnt_dofadr[joint(n)] for n in arm_joints]),
-        arm_servos=np.array([ids(mujoco.mjtObj.mjOBJ_ACTUATOR, robot.actuator_names[a]) for a in arm_servos]),
+        arm_servos=np.array(arm_servos),
         arm_feedforward=np.array([ids(mujoco.mjtObj.mjOBJ_ACTUATOR, n + FEEDFORWARD_SUFFIX) for n in arm_joints]),
-        hand_servos=np.array([ids(mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in hand_actuators]),
+        hand_servos=np.array(hand_servos),
         motor_names=motor_names,
         posture_motors=tuple(n.removeprefix(robot.hand_prefix) for n in robot.posture_actuators
                              if n in hand_actuators),
