@@ -102,3 +102,20 @@ def palm_height(hand) -> float:
     from synergrasp.robots import site_poses
 
     return float(site_poses(hand, np.zeros(hand.nj), [hand.palm_site]).position[0, 2])
+
+
+# A two-finger gripper as a user would write it: one actuator, the right finger coupled to the left by a joint
+# equality, three sites (palm centre and fingertips).
+USER_HAND = """
+<mujoco model="gripper"><compiler angle="radian"/><worldbody>
+  <body name="palm_body">
+    <geom type="box" size=".03 .03 .01"/>
+    <site name="palm_centre" pos="0 0 .01"/>
+    <body name="left" pos="-.03 0 .01"><joint name="left_j" axis="0 1 0" range="0 1"/>
+      <geom type="capsule" fromto="0 0 0 0 0 .05" size=".008"/><site name="left_tip" pos="0 0 .058"/></body>
+    <body name="right" pos=".03 0 .01"><joint name="right_j" axis="0 -1 0" range="0 1"/>
+      <geom type="capsule" fromto="0 0 0 0 0 .05" size=".008"/><site name="right_tip" pos="0 0 .058"/></body>
+  </body></worldbody>
+<equality><joint joint1="right_j" joint2="left_j"/></equality>
+<actuator><position joint="left_j" kp="5"/></actuator></mujoco>
+"""

@@ -14,6 +14,8 @@ from synergrasp.cli import main
 from synergrasp.objects import Mesh, get_object
 from synergrasp.robots import builtin_robot_names, load_robot
 
+from model_checks import USER_HAND
+
 
 def run(capsys, *argv: str) -> tuple[int, str, str]:
     code = main(list(argv))
@@ -157,3 +159,31 @@ def test_command_defaults_are_the_library_defaults():
     assert demonstrate.subjects == inspect.signature(synthesize_demonstrations).parameters["n_subjects"].default
     train = parser.parse_args(["mnn", "train", "robot_grasps.h5", "--out", "mnn.h5"])
     assert train.nets == inspect.signature(train_grasp_networks).parameters["n_networks"].default
+
+
+def test_robots_describes_one_hand_as_the_tool_sees_it(tmp_path, capsys):
+    from synergrasp.robots import site_poses
+    from synergrasp.robots.hand_closing import open_hand
+
+    code, out, _ = run(capsys, "robots", "--hand", "barrett", "--json")
+    assert code == 0
+    barrett = json.loads(out)
+    assert {a["name"]: (a["closing"], a["posture"]) for a in barrett["actuators"]} == {
+        "spread": (0, True), "f1": (1, False), "f2": (1, False), "f3": (1, False)}
+    assert {c["joint"]: (c["follows"], round(c["gain"], 6)) for c in barrett["couplings"]} == {
+        "f1_dist": ("f1_prox", 0.333333), "f2_dist": ("f2_prox", 0.333333), "f3_dist": ("f3_prox", 0.333333),
+        "f2_spread": ("f1_spread", 1.0)}
+    hand = load_robot("barrett")
+    palm = site_poses(hand, hand.joints_from_actuated(open_hand(hand)), ["palm"])
+    np.testing.assert_allclose(barrett["palm"]["position_m"], palm.position[0], atol=1e-12)
+    np.testing.assert_allclose(barrett["palm"]["approach_axis"], palm.rotation[0] @ hand.approach_axis, atol=1e-12)
+    assert barrett["backdrivable"] is False and len(barrett["clutch_couplings"]) == 3
+    # a user's MJCF path, its palm frame named by a sidecar site
+    path = tmp_path / "gripper.xml"
+    path.write_text(USER_HAND)
+    (tmp_path / "gripper.toml").write_text('palm_site = "frame"\n[sites.frame]\nbody = "palm_body"\npos = [0, 0, 0.02]\n')
+    code, out, _ = run(capsys, "robots", "--hand", str(path))
+    assert code == 0 and "palm: site frame at (0.0000, 0.0000, 0.0200) m, approach axis (0.000, 0.000, 1.000)" in out
+    assert "left_j" in out and "right_j" in out  # the joint table; right_j follows left_j
+    code, _, err = run(capsys, "robots", "--hand", "nowhere")
+    assert code == 2 and err.count("\n") == 1 and "unknown robot 'nowhere'" in err

@@ -9,7 +9,7 @@ from synergrasp.errors import ModelError, NotFoundError
 from synergrasp.robots import load_robot
 from synergrasp.robots.hand_closing import closing_directions, geometric_closing_direction
 
-from test_robot_loading import USER_HAND
+from model_checks import USER_HAND
 
 # the same gripper with both hinge axes reversed and room to turn both ways: its fingers close at negative angles
 REVERSED = USER_HAND.replace('axis="0 1 0" range="0 1"', 'axis="0 -1 0" range="-1 1"').replace(

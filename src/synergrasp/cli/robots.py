@@ -1,4 +1,4 @@
-"""``synergrasp robots``: the built-in robots."""
+"""``synergrasp robots``: the built-in robots, or what the tool makes of one robot (``--hand``)."""
 
 from __future__ import annotations
 
@@ -8,15 +8,20 @@ from synergrasp.cli.output import print_json, print_table
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser("robots", help="list the built-in hands and arms")
-    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    parser = subparsers.add_parser(
+        "robots", help="list the built-in hands and arms, or show what the tool makes of one (--hand)",
+        description="Without --hand: the built-in robots. With --hand (a built-in name or an MJCF path): its joints "
+        "and limits, couplings, actuators with the way each closes (posture actuators are held), the palm frame and "
+        "approach axis at the open hand (root body frame), fingertip and contact sites, and the sidecar's traits.")
+    parser.add_argument("--hand", help="a built-in name or an MJCF path to describe")
+    parser.add_argument("--json", action="store_true", help="print JSON instead of text")
     parser.set_defaults(handler=run_robots)
 
 
 def robot_summary(name: str) -> dict:
+    """Name, kind, joints, actuators and MJCF path of a built-in robot, as plain data."""
     from synergrasp.robots import load_robot
 
-    """Name, kind, joints, actuators and MJCF path of a built-in robot, as plain data."""
     model = load_robot(name)
     return {
         "name": name,
@@ -30,9 +35,79 @@ def robot_summary(name: str) -> dict:
     }
 
 
+def robot_description(name: str) -> dict:
+    """What the tool makes of robot ``name`` (a built-in name or an MJCF path), as plain data: the model's joints,
+    couplings and actuators, the closing direction of each actuator, the palm frame at the open hand (root body
+    frame, [m]) and the sidecar's traits."""
+    import numpy as np
+
+    from synergrasp.robots import load_robot, site_poses
+    from synergrasp.robots.hand_closing import closing_directions, open_hand
+
+    model = load_robot(name)
+    joints = [{"name": n, "lower": float(lo), "upper": float(hi)}
+              for n, lo, hi in zip(model.joint_names, model.joint_lower, model.joint_upper)]
+    couplings = [{"joint": model.joint_names[j], "follows": model.actuated_names[int(np.argmax(np.abs(row)))],
+                  "gain": float(row[np.argmax(np.abs(row))]), "offset": float(model.coupling_offset[j])}
+                 for j, row in enumerate(model.coupling) if j not in model.actuated_joints and np.any(row)]
+    description: dict = {"name": name, "kind": model.kind, "mjcf": str(model.mjcf_path), "root_body": model.root_body,
+                         "joints": joints, "actuated": list(model.actuated_names), "couplings": couplings}
+    if model.kind == "arm":
+        return {**description, "flange_site": model.flange_site}
+    direction = closing_directions(model)
+    description["actuators"] = [
+        {"name": a, "coordinate": model.actuated_names[model.actuator_coordinate(a)],
+         "closing": int(direction[model.actuator_coordinate(a)]), "posture": a in model.posture_actuators}
+        for a in model.actuator_names]
+    if model.palm_site is not None:
+        palm = site_poses(model, model.joints_from_actuated(open_hand(model)), [model.palm_site])
+        description["palm"] = {"site": model.palm_site, "position_m": palm.position[0].tolist(),
+                               "rotation": palm.rotation[0].tolist(),
+                               "approach_axis": (palm.rotation[0] @ model.approach_axis).tolist()}
+    else:
+        description["palm"] = None
+    return {**description, "fingertip_sites": list(model.fingertip_sites), "contact_sites": list(model.contact_sites),
+            "backdrivable": model.backdrivable, "clutch_couplings": list(model.clutch_couplings),
+            "digit_bases": list(model.digit_bases), "opposition_actuator": model.opposition_actuator,
+            "home": model.home.tolist(), "sidecar_sites": [site for site, *_ in model.sidecar_sites]}
+
+
+def _print_description(d: dict) -> None:
+    print(f"{d['name']} ({d['kind']}): {d['mjcf']}, root body {d['root_body']}")
+    print_table([(j["name"], f"{j['lower']:.4g}", f"{j['upper']:.4g}") for j in d["joints"]],
+                ("joint", "lower", "upper"))
+    if d["couplings"]:
+        print_table([(c["joint"], c["follows"], f"{c['gain']:g}", f"{c['offset']:g}") for c in d["couplings"]],
+                    ("coupled joint", "follows", "gain", "offset"))
+    if "actuators" not in d:
+        print(f"flange site: {d['flange_site']}")
+        return
+    print_table([(a["name"], a["coordinate"], "held (posture)" if a["posture"] else
+                  {1: "closes +", -1: "closes -", 0: "held"}[a["closing"]]) for a in d["actuators"]],
+                ("actuator", "drives", "when closing"))
+    palm = d["palm"]
+    if palm is None:
+        print("palm: no palm site (the root body frame is used); name one in the sidecar")
+    else:
+        position = ", ".join(f"{v:.4f}" for v in palm["position_m"])
+        approach = ", ".join(f"{v:.3f}" for v in palm["approach_axis"])
+        print(f"palm: site {palm['site']} at ({position}) m, approach axis ({approach}), root body frame, open hand")
+    print(f"fingertips: {', '.join(d['fingertip_sites']) or 'none'}; contact sites: {len(d['contact_sites'])}")
+    print(f"backdrivable: {d['backdrivable']}; clutches: {', '.join(d['clutch_couplings']) or 'none'}; "
+          f"opposition actuator: {d['opposition_actuator'] or 'none'}; digit bases: "
+          f"{', '.join(d['digit_bases']) or 'none'}")
+
+
 def run_robots(args: argparse.Namespace) -> int:
     from synergrasp.robots import builtin_robot_names
 
+    if args.hand is not None:
+        description = robot_description(args.hand)
+        if args.json:
+            print_json(description)
+        else:
+            _print_description(description)
+        return 0
     summaries = [robot_summary(name) for name in builtin_robot_names()]
     if args.json:
         print_json(summaries)
