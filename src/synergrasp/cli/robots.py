@@ -47,18 +47,18 @@ def robot_description(name: str) -> dict:
     model = load_robot(name)
     joints = [{"name": n, "lower": float(lo), "upper": float(hi)}
               for n, lo, hi in zip(model.joint_names, model.joint_lower, model.joint_upper)]
-    couplings = [{"joint": model.joint_names[j], "follows": model.actuated_names[int(np.argmax(np.abs(row)))],
-                  "gain": float(row[np.argmax(np.abs(row))]), "offset": float(model.coupling_offset[j])}
-                 for j, row in enumerate(model.coupling) if j not in model.actuated_joints and np.any(row)]
+    leader = np.argmax(np.abs(model.coupling), axis=1)  # a coupled joint follows one actuated coordinate
+    couplings = [{"joint": model.joint_names[j], "follows": model.actuated_names[leader[j]],
+                  "gain": float(model.coupling[j, leader[j]]), "offset": float(model.coupling_offset[j])}
+                 for j in range(model.nj) if j not in model.actuated_joints]
     description: dict = {"name": name, "kind": model.kind, "mjcf": str(model.mjcf_path), "root_body": model.root_body,
                          "joints": joints, "actuated": list(model.actuated_names), "couplings": couplings}
     if model.kind == "arm":
         return {**description, "flange_site": model.flange_site}
     direction = closing_directions(model)
     description["actuators"] = [
-        {"name": a, "coordinate": model.actuated_names[model.actuator_coordinate(a)],
-         "closing": int(direction[model.actuator_coordinate(a)]), "posture": a in model.posture_actuators}
-        for a in model.actuator_names]
+        {"name": a, "coordinate": model.actuated_names[k], "closing": int(direction[k]),
+         "posture": a in model.posture_actuators} for a, k in zip(model.actuator_names, model.actuator_coordinates)]
     if model.palm_site is not None:
         palm = site_poses(model, model.joints_from_actuated(open_hand(model)), [model.palm_site])
         description["palm"] = {"site": model.palm_site, "position_m": palm.position[0].tolist(),

@@ -18,8 +18,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="execute grasps in MuJoCo and test them under gravity; write the success column",
         description="Place the hand at each grasp (backed off along its approach, fingers opened), approach, close "
         "with force-limited actuators (Barrett: TorqueSwitch) while the object is held, release it to settle in the "
-        "hand (Barrett: joints then locked, its drives are not back-drivable), then apply gravity along +-x, +-y, +-z of the object "
-        "frame for --test-time seconds each. A grasp succeeds when the object stays within --max-translation and "
+        "hand (Barrett: joints then locked, its drives are not back-drivable), then apply gravity along +-x, +-y, "
+        "+-z of the object frame for --test-time seconds each. A grasp succeeds when the object stays within --max-translation and "
         "--max-rotation of its pose relative to the hand. Writes the 'success' column into FILE (atomically) or "
         "into a copy (--out).",
     )
@@ -29,12 +29,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     parser.add_argument("--hand", help="built-in hand name or MJCF path (default: the file's hand)")
     parser.add_argument("--object", help="built-in object, spec or mesh path (default: the file's object)")
-    parser.add_argument("--friction", type=float, help=f"object friction coefficient (default {defaults.friction:g})")
-    parser.add_argument("--mass", type=float, help=f"object mass [kg] (default: from density {defaults.density:g} kg/m^3)")
-    parser.add_argument("--condim", type=int, choices=(3, 4, 6), help=f"contact dimensionality (default {defaults.condim})")
-    parser.add_argument("--test-time", type=float, help=f"seconds of gravity per direction (default {defaults.test_time:g})")
-    parser.add_argument("--max-translation", type=float, help=f"allowed object displacement [m] (default {defaults.max_translation:g})")
-    parser.add_argument("--max-rotation", type=float, help=f"allowed object rotation [deg] (default {np.rad2deg(defaults.max_rotation):g})")
+    parser.add_argument("--friction", type=float,
+                        help=f"object friction coefficient (default {defaults.friction:g})")
+    parser.add_argument("--mass", type=float,
+                        help=f"object mass [kg] (default: from density {defaults.density:g} kg/m^3)")
+    parser.add_argument("--condim", type=int, choices=(3, 4, 6),
+                        help=f"contact dimensionality (default {defaults.condim})")
+    parser.add_argument("--test-time", type=float,
+                        help=f"seconds of gravity per direction (default {defaults.test_time:g})")
+    parser.add_argument("--max-translation", type=float,
+                        help=f"allowed object displacement [m] (default {defaults.max_translation:g})")
+    parser.add_argument("--max-rotation", type=float,
+                        help=f"allowed object rotation [deg] (default {np.rad2deg(defaults.max_rotation):g})")
     parser.add_argument("--no-hold", action="store_true",
                         help="leave the object free while the hand approaches and closes (default: held at its "
                         "start pose, as by a support, and released to settle before the test)")

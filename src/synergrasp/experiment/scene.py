@@ -135,7 +135,8 @@ def table_scene(
     for body in (root, *root.find_all(mujoco.mjtObj.mjOBJ_BODY)):
         body.gravcomp = 1.0
     m = robot.mj_model
-    for name, servo in zip(robot.chain_joints(robot.palm_site), _arm_servos(robot)):
+    arm_servos = _arm_servos(robot)
+    for name, servo in zip(robot.chain_joints(robot.palm_site), arm_servos):
         limit = float(np.max(np.abs(m.actuator_forcerange[servo]))) if m.actuator_forcelimited[servo] else 1e3
         spec.add_actuator(name=f"{name}{FEEDFORWARD_SUFFIX}", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT,
                           ctrllimited=True, ctrlrange=[-limit, limit])
@@ -159,7 +160,7 @@ def table_scene(
         model = spec.compile()
     except ValueError as error:
         raise ModelError(f"table scene of {robot.name} does not compile: {' '.join(str(error).split())}") from None
-    return _table_scene(model, robot, position, rotation)
+    return _table_scene(model, robot, position, rotation, arm_servos)
 
 
 def _arm_servos(robot: RobotModel) -> list[int]:
@@ -175,11 +176,11 @@ def _arm_servos(robot: RobotModel) -> list[int]:
     return servos
 
 
-def _table_scene(model: mujoco.MjModel, robot: RobotModel, position: np.ndarray, rotation: np.ndarray) -> TableScene:
+def _table_scene(model: mujoco.MjModel, robot: RobotModel, position: np.ndarray, rotation: np.ndarray,
+                 arm_servos: list[int]) -> TableScene:
     ids = lambda kind, name: mujoco.mj_name2id(model, kind, name)  # noqa: E731
     joint = lambda name: ids(mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
     arm_joints = robot.chain_joints(robot.palm_site)
-    arm_servos = _arm_servos(robot)
     hand_servos = [a for a in range(len(robot.actuator_names)) if a not in arm_servos]  # the robot's actuators keep
     hand_actuators = [robot.actuator_names[a] for a in hand_servos]  # their ids in the scene, which appends its own
     motor_names = tuple(n.removeprefix(robot.hand_prefix) for n in hand_actuators)

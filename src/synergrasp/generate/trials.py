@@ -1,9 +1,9 @@
 """Start configurations of the grasp-generation trials: start positions x an Euler-angle grid of orientations.
 
 Each trial starts with the hand open (every closing coordinate at 0, clipped into its limits; the spread coordinates,
-those :func:`~synergrasp.robots.hand_closing.closing_directions` holds (0), at one of ``SPREAD_VALUES`` in turn) and its palm's approach
-axis pointing at one *aim point* of the object, from one *approach direction*, rolled about that direction by one
-*roll* angle, and backed off along the approach direction so far that no part of the hand can be within
+those :func:`~synergrasp.robots.hand_closing.closing_directions` holds (0), at one of ``SPREAD_VALUES`` in turn) and
+its palm's approach axis pointing at one *aim point* of the object, from one *approach direction*, rolled about
+that direction by one *roll* angle, and backed off along the approach direction so far that no part of the hand can be within
 ``CLEARANCE`` of the object (its distance from the aim point exceeds the object's and the hand's reach);
 :mod:`synergrasp.generate.closing` then moves it in until it touches.
 

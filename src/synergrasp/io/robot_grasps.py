@@ -28,8 +28,8 @@ class RobotGrasps:
     def select(self, rows: np.ndarray) -> RobotGrasps:
         """The database of the rows ``rows`` (bool mask (N,) or indices), attrs kept."""
         index = np.arange(len(self))[rows]
-        return RobotGrasps({name: tuple(value[i] for i in index) if isinstance(value, tuple) else np.asarray(value)[index]
-                            for name, value in self.columns.items()}, self.attrs)
+        return RobotGrasps({name: tuple(value[i] for i in index) if isinstance(value, tuple)
+                            else np.asarray(value)[index] for name, value in self.columns.items()}, self.attrs)
 
     def held(self) -> RobotGrasps:
         """The rows whose placed grasp held in physics (all rows of a file without the ``physics_hold`` column)."""

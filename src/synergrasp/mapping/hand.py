@@ -2,9 +2,9 @@
 
 Frames: the human palm frame (+x radial, +y distal, +z palmar, see ``human_hand``) maps onto the robot palm site
 frame by ``R_robotpalm_humanpalm`` (:func:`palm_to_palm`, from the sidecars' ``palm_axes``; for the SVH palm site:
-+x distal, +y ulnar, +z palmar). Each human fingertip is
-taken relative to its digit's base (MCP; thumb: CMC, on the SVH the thumb flexion joint), scaled by the robot/human ratio of that digit's length (base to
-tip, straight digit, q = 0), and added to the robot digit's base. Targets are solved in the robot's root frame.
++x distal, +y ulnar, +z palmar). Each human fingertip is taken relative to its digit's base (MCP; thumb: CMC, on the
+SVH the thumb flexion joint), scaled by the robot/human ratio of that digit's length (base to tip, straight digit,
+q = 0), and added to the robot digit's base. Targets are solved in the robot's root frame.
 """
 
 from __future__ import annotations
@@ -24,7 +24,6 @@ REACH_TOLERANCE = 0.005
 few mm puts targets of the two-motor digits slightly off their flexion plane)."""
 
 _GRID = {1: 200, 2: 40, 3: 16}  # grid points per motor axis by a digit's motor count (workspace search)
-
 
 
 def palm_to_palm(robot: RobotModel, human: RobotModel) -> np.ndarray:

@@ -2,8 +2,8 @@
 
 A step whose output file exists, is complete and was made with the same settings and code (the key recorded in
 ``RUN/steps.json``, :mod:`synergrasp.pipeline.ledger`) is not run again, so an interrupted demo picks up where it
-stopped and a changed setting recomputes what depends on it. See :func:`run_demo`; each paper's pipeline is :func:`run_paper1` (:class:`Paper1Settings`) and
-:func:`run_paper2` (:class:`Paper2Settings`).
+stopped and a changed setting recomputes what depends on it. See :func:`run_demo`; each paper's pipeline is
+:func:`run_paper1` (:class:`Paper1Settings`) and :func:`run_paper2` (:class:`Paper2Settings`).
 """
 
 from synergrasp.pipeline.paper1 import Paper1Settings, run_paper1

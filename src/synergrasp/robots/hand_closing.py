@@ -17,7 +17,7 @@ from synergrasp.robots.kinematics import site_poses
 from synergrasp.robots.model import RobotModel
 
 GRASP_DEPTH = 0.05
-"""[m] the grasp centre's distance in front of the palm, for :func:`closing_direction`."""
+"""[m] the grasp centre's distance in front of the palm, for :func:`geometric_closing_direction`."""
 
 
 def open_hand(hand: RobotModel) -> np.ndarray:
@@ -62,21 +62,17 @@ def geometric_closing_direction(hand: RobotModel) -> np.ndarray:
         centre = palm.position[0] + GRASP_DEPTH * (palm.rotation[0] @ hand.approach_axis)
     else:
         centre = GRASP_DEPTH * hand.approach_axis
-    lower, upper = actuated_bounds(hand)
     base = open_hand(hand)
-    direction = np.zeros(hand.na)
-    for k in range(hand.na):
-        distances = []
-        for bound in (lower[k], upper[k]):
-            a = base.copy()
-            a[k] = bound if np.isfinite(bound) else base[k]
-            p = site_poses(hand, hand.joints_from_actuated(a), list(tips)).position
-            distances.append(np.linalg.norm(p - centre, axis=1).mean())
-        reference = np.linalg.norm(site_poses(hand, q_open, list(tips)).position - centre, axis=1).mean()
-        gains = reference - np.array(distances)
-        if max(gains) > 1e-3:
-            direction[k] = -1.0 if gains[0] > gains[1] else 1.0
-    return direction
+    # row 0: the open hand; rows 1 + 2k, 2 + 2k: coordinate k at its lower, upper bound (kept where infinite)
+    bounds = np.stack(actuated_bounds(hand), axis=1)  # (na, 2)
+    configurations = np.repeat(base[None], 1 + 2 * hand.na, axis=0)
+    rows = np.arange(hand.na)
+    configurations[1 + 2 * rows, rows] = np.where(np.isfinite(bounds[:, 0]), bounds[:, 0], base)
+    configurations[2 + 2 * rows, rows] = np.where(np.isfinite(bounds[:, 1]), bounds[:, 1], base)
+    tips_at = site_poses(hand, hand.joints_from_actuated(configurations), list(tips)).position  # (1 + 2 na, T, 3)
+    distance = np.linalg.norm(tips_at - centre, axis=2).mean(axis=1)
+    gains = (distance[0] - distance[1:]).reshape(hand.na, 2)  # how much nearer each bound brings the fingertips
+    return np.where(gains.max(axis=1) > 1e-3, np.where(gains[:, 0] > gains[:, 1], -1.0, 1.0), 0.0)
 
 
 @lru_cache(maxsize=32)

@@ -12,8 +12,9 @@ One execution, from ``mj_resetData``:
    the base along. With ``hold_object`` (default) the object is held at its start pose, as by the support a real
    object rests on, until the settle; without, it is free and the first link to touch it pushes it away.
 3. **Close.** Each closing actuator's servo target moves at constant speed (over ``ramp_fraction`` of
-   ``close_time``) from the pre-grasp to ``closing`` past the grasp's value in its closing direction (clipped), so a finger that meets the
-   object stalls against it and the servo's force limit (the MJCF ``forcerange``) sets the grip.
+   ``close_time``) from the pre-grasp to ``closing`` past the grasp's value in its closing direction (clipped), so
+   a finger that meets the object stalls against it and the servo's force limit (the MJCF ``forcerange``) sets the
+   grip.
 4. **TorqueSwitch** (hands with clutches, :attr:`PhysicsScene.switches`): the coupling distal = proximal / 3 is a
    joint equality. A finger is *blocked* when its proximal link is in contact, its proximal servo is saturated
    (|force| >= ``switch_effort`` x its limit) and its proximal joint is slower than ``switch_speed``, over

@@ -40,8 +40,6 @@ GRAVITY_DIRECTIONS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0,
 """(6, 3) unit directions of the gravity test, in the object frame: +x, -x, +y, -y, +z, -z."""
 
 
-
-
 @dataclass(frozen=True)
 class ValidationResult:
     """Per-grasp outcome of the physics test (N grasps).
