@@ -1,9 +1,9 @@
 """The table scene of paper 1's experiment: the LWR 4+ with the SVH (``kuka_lwr4_svh``) on a table, a free object
 standing on the table in front of it.
 
-World frame = the arm's base frame (z up, the table top at z = 0 where the base stands). Physics as in the physics
-issue (:mod:`synergrasp.sim.scene`): the object's geoms have priority (friction 0.5, condim 4 in every contact),
-elliptic cones, ``impratio`` 10, implicit-fast integration, 2 ms steps; here with gravity on. The robot's bodies are
+World frame = the arm's base frame (z up, the table top at z = 0 where the base stands). Physics as in
+:mod:`synergrasp.sim.scene`: the object's geoms have priority (their friction and condim in every contact),
+the solver options of :func:`synergrasp.sim.scene.set_grasp_physics`; here with gravity on. The robot's bodies are
 gravity-compensated (``gravcomp``): the LWR's own controller compensates its links and, configured with the SVH as
 tool load, the hand. Each arm joint gets, beside its position servo, a torque feed-forward channel (a motor actuator,
 as the LWR's joint-impedance interface takes one) that the reach controller uses to cancel the servo's damping and

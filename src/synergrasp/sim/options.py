@@ -10,9 +10,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from synergrasp._validation import check_int, check_positive
+from synergrasp.grasp.quality import DEFAULT_FRICTION  # the friction the exact checks assume is the one simulated
 
-DEFAULT_FRICTION = 0.5
-"""Coulomb friction of the object's geoms (MuJoCo combines geom frictions by their maximum)."""
+__all__ = ["DEFAULT_CONDIM", "DEFAULT_DENSITY", "DEFAULT_FRICTION", "DEFAULT_NOSLIP_ITERATIONS", "DEFAULT_TIMESTEP",
+           "ExecutionOptions", "ValidationOptions"]
 
 DEFAULT_DENSITY = 500.0
 """Object density of physics scenes [kg/m^3] (a light plastic or wood part: a 6 cm sphere weighs 57 g)."""

@@ -7,8 +7,9 @@ frame of the scene), the state is restored and gravity of ``gravity`` [m/s^2] al
 to the hand root stays within ``max_translation`` [m] and ``max_rotation`` [rad] of its pose after closing
 (checked every ``check_interval``). By default the test stops at the first direction that fails.
 
-Physics defaults (documented in :mod:`synergrasp.sim.scene` and :mod:`synergrasp.sim.execute`): object density
-500 kg/m^3, Coulomb friction 0.5 used in every hand-object contact, condim 4 (torsional friction), the object's
+Physics defaults (:mod:`synergrasp.sim.options`, used by :mod:`synergrasp.sim.scene` and :mod:`synergrasp.sim.execute`):
+object density ``DEFAULT_DENSITY``, Coulomb friction ``DEFAULT_FRICTION`` (the one the exact checks assume) in every
+hand-object contact, condim ``DEFAULT_CONDIM`` (torsional friction), the object's
 contacts as stiff as the time step allows, MuJoCo's no-slip solver on (soft contacts otherwise creep), no floor, hand
 bodies gravity-compensated; the object is held at its start pose while the hand approaches and closes, then
 released to settle in the hand; the Barrett's joints are then locked (worm-gear drives are not back-drivable).
@@ -205,13 +206,15 @@ class GraspTester:
 
         Returns:
             execution, held (6,), translation error [m], rotation error [rad], start penetration [m]; a grasp
-            deeper than ``max_start_penetration`` is not run (held all False, errors infinite).
+            deeper than ``max_start_penetration`` is not run (held all False, errors infinite; its execution is
+            the grasp's own joints, no clutch released and the object at its start pose).
         """
         penetration = self.start_penetration(position, rotation, joints)
-        execution = self.execute(position, rotation, joints, close=close)
         if penetration > self.options.max_start_penetration:
-            return execution, np.zeros(len(GRAVITY_DIRECTIONS), dtype=bool), np.inf, np.inf, penetration
-        return (execution, *self.gravity_test(), penetration)
+            unrun = Execution(np.array(joints, dtype=np.float64), np.zeros(len(self.scene.switches), dtype=bool),
+                              np.zeros(3), np.eye(3))
+            return unrun, np.zeros(len(GRAVITY_DIRECTIONS), dtype=bool), np.inf, np.inf, penetration
+        return (self.execute(position, rotation, joints, close=close), *self.gravity_test(), penetration)
 
 
 # --- batches over processes ---------------------------------------------------------------------------------
