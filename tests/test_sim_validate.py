@@ -86,8 +86,13 @@ def test_the_barrett_loaded_by_its_file_gives_the_same_verdicts(barrett, cylinde
 def test_hand_embedded_in_the_object_fails_without_being_tested(tester, wrap_grasp):
     position, rotation, joints = wrap_grasp
     inside = position + 0.02 * rotation[:, 2]  # palm 18 mm deep in the cylinder
-    _, held, translation, _, penetration = tester.run(inside, rotation, joints)
+    execution, held, translation, _, penetration = tester.run(inside, rotation, joints)
     assert penetration == pytest.approx(0.018, abs=2e-3) and not held.any() and translation == np.inf
+    # not run: the data is not stepped, the record is the grasp as given and the object where it started
+    assert tester.data.time == 0.0
+    np.testing.assert_array_equal(execution.joints, joints)
+    np.testing.assert_array_equal(execution.object_position, np.zeros(3))
+    assert not execution.switched.any()
 
 
 def test_object_out_of_reach_falls_away(tester, wrap_grasp):
