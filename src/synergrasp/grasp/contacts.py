@@ -470,6 +470,30 @@ def _as_grasps(hand: RobotModel, position: object, rotation: object, joints: obj
     return h, R, q
 
 
+def _grasp_clearance(hand: RobotModel, obj: SignedDistanceObject, h: np.ndarray, R: np.ndarray, q: np.ndarray,
+                     tolerances: Tolerances) -> GeomClearance:
+    """:func:`geom_clearance` of checked grasps ``T_object_root`` = (``h``, ``R``) with joints ``q``."""
+    poses = body_poses(hand, q)
+    body_position = h[:, None, :] + np.einsum("bij,bnj->bni", R, poses.position)
+    body_rotation = np.einsum("bij,bnjk->bnik", R, poses.rotation)
+    return geom_clearance(hand, obj, body_position, body_rotation, tolerances)
+
+
+def grasp_penetration(
+    hand: RobotModel,
+    obj: SignedDistanceObject,
+    position: object,
+    rotation: object,
+    joints: object,
+    tolerances: Tolerances | None = None,
+) -> np.ndarray:
+    """(batch,) [m] deepest penetration (>= 0) of the hand's collision geometry into the object: the
+    ``penetration`` of :func:`evaluate_grasps` (same arguments) without the contacts and the grasp quality."""
+    h, R, q = _as_grasps(hand, position, rotation, joints)
+    clearance = _grasp_clearance(hand, obj, h, R, q, tolerances or Tolerances())
+    return np.maximum(-clearance.distance.min(axis=1), 0.0)
+
+
 def evaluate_grasps(
     hand: RobotModel,
     obj: SignedDistanceObject,
@@ -494,10 +518,7 @@ def evaluate_grasps(
     tolerances = tolerances or Tolerances()
     h, R, q = _as_grasps(hand, position, rotation, joints)
     batch = len(h)
-    poses = body_poses(hand, q)
-    body_position = h[:, None, :] + np.einsum("bij,bnj->bni", R, poses.position)
-    body_rotation = np.einsum("bij,bnjk->bnik", R, poses.rotation)
-    clearance = geom_clearance(hand, obj, body_position, body_rotation, tolerances)
+    clearance = _grasp_clearance(hand, obj, h, R, q, tolerances)
     penetration = np.maximum(-clearance.distance.min(axis=1), 0.0)
     sd, gradient = obj.signed_distance_and_gradient(clearance.witness)
     mask = clearance.distance <= tolerances.contact_distance

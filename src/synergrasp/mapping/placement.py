@@ -21,7 +21,7 @@ contact itself, as the generator does (:mod:`synergrasp.generate.closing`):
 4. The kept grasp is that one, with the hand posture MuJoCo closed it to; when none holds, the candidate of largest
    Ferrari-Canny epsilon with its geometric closing (``held`` False).
 5. Over a batch with groups (:func:`place_grasps`, e.g. family and grasp type), grasps that held with another
-   candidate than their group's most frequent one try that one first again: similar objects get similar grasps.
+   candidate than their group's most frequent one run that one in physics: similar objects get similar grasps.
 
 Frames: palm poses are ``T_object_palm`` (the hand's palm site), the object's frame z up.
 """
@@ -38,7 +38,7 @@ from synergrasp.generate.closing import close
 from synergrasp.generate.problem import GraspProblem
 from synergrasp.generate.sdf_grid import GridSignedDistance
 from synergrasp.generate.search import DEFAULT_CLEARANCE, approach_clear
-from synergrasp.grasp.contacts import evaluate_grasps
+from synergrasp.grasp.contacts import evaluate_grasps, grasp_penetration
 from synergrasp.objects import GraspObject, parse_spec
 from synergrasp.parallel import run_tasks
 from synergrasp.progress import ProgressCallback
@@ -89,24 +89,28 @@ def _palm_in_root(hand: RobotModel) -> tuple[np.ndarray, np.ndarray]:
     return palm.position[0], palm.rotation[0]
 
 
-def place_grasp(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rotation: np.ndarray,
-                actuated: np.ndarray, *, shifts: tuple[float, ...] = DEFAULT_SHIFTS,
-                radial_shifts: tuple[float, ...] = DEFAULT_RADIAL_SHIFTS,
-                oppositions: tuple[float, ...] = DEFAULT_OPPOSITIONS, table: bool = True,
-                first: tuple[float, float, int] | None = None) -> dict[str, object]:
-    """Place one grasp (see the module docstring) of object ``spec``.
+@dataclass(frozen=True)
+class _Candidates:
+    """The candidates of one grasp (C of them, in order of preference) after the geometric approach and closing.
 
-    Args:
-        palm_position: (3,) [m], palm_rotation: (3, 3): the mapped ``T_object_palm``.
-        actuated: (na,) [rad] the mapped (CLIK) actuated coordinates.
-        table: the object stands on a table (at its lowest point): the physics test is a lift from it.
-        first: the candidate to run first, as a ``choice`` this function returns (its other candidates follow in
-            their usual order).
-
-    Returns:
-        the fields of one :class:`Placement` row, by name.
+    ``choice``: (proximal shift, ulnar shift, opposition choice) of each; ``shift``: (C, 2) [m]; ``position``:
+    (C, 3) [m], ``rotation``: (C, 3, 3) the stopped ``T_object_root``; ``closed``: (C, na) [rad] the geometric
+    closing; ``penetration``: (C,) [m] by the exact checks; ``palm_in_root``: the palm site at the open hand.
     """
-    obj, cached = _object_and_grid(spec)
+
+    choice: list[tuple[float, float, int]]
+    shift: np.ndarray
+    position: np.ndarray
+    rotation: np.ndarray
+    closed: np.ndarray
+    penetration: np.ndarray
+    palm_in_root: tuple[np.ndarray, np.ndarray]
+
+
+def _candidates(hand: RobotModel, obj: GraspObject, cached: GridSignedDistance, palm_position: np.ndarray,
+                palm_rotation: np.ndarray, actuated: np.ndarray, shifts: tuple[float, ...],
+                radial_shifts: tuple[float, ...], oppositions: tuple[float, ...]) -> _Candidates:
+    """Steps 1 and 2 of the module docstring, batched over the candidates."""
     problem = GraspProblem(hand, cached)
     posture = [hand.actuator_coordinate(a) for a in hand.posture_actuators]
     thumb = None if hand.opposition_actuator is None else hand.actuator_coordinate(hand.opposition_actuator)
@@ -119,9 +123,9 @@ def place_grasp(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rot
         low, high = hand.actuated_lower[thumb], hand.actuated_upper[thumb]
         choices = [low + f * (high - low) for f in oppositions]
     # candidates (proximal shift, ulnar shift, opposition choice) in order of preference: nearest the demonstration
-    # first, ``first`` before all
+    # first
     grid = sorted(((s, u, k) for s in shifts for u in radial_shifts for k in range(len(choices))),
-                  key=lambda c: (c != first, np.hypot(c[0], c[1]), abs(choices[c[2]] - mapped)))
+                  key=lambda c: (np.hypot(c[0], c[1]), abs(choices[c[2]] - mapped)))
     count = len(grid)
     opened = np.repeat(start[None], count, axis=0)
     if thumb is not None:
@@ -137,42 +141,84 @@ def place_grasp(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rot
     stopped, witness, _ = approach_clear(problem, cached, position, rotation, opened, aim, DEFAULT_CLEARANCE,
                                          BACK_OFF_SPACING)
     closed, _ = close(problem, stopped, rotation, opened, witness)
-    checks = evaluate_grasps(hand, obj, stopped, rotation, hand.joints_from_actuated(closed))
+    penetration = grasp_penetration(hand, obj, stopped, rotation, hand.joints_from_actuated(closed))
+    return _Candidates(grid, shift, stopped, rotation, closed, penetration, (p_root_palm, R_root_palm))
+
+
+def _run_candidates(hand: RobotModel, obj: GraspObject, candidates: _Candidates, palm_position: np.ndarray,
+                    table: bool, only: int | None = None) -> dict[str, object]:
+    """Steps 3 and 4 of the module docstring: the placed row (the fields of one :class:`Placement` row and
+    ``choice``); ``only``: run that candidate alone in physics."""
+    c = candidates
     options = ValidationOptions()
     if table:  # the object stands free on the table, as in the experiment: a push during the closing moves it
         options = replace(options, execution=replace(options.execution, hold_object=False))
     tester = GraspTester(hand, obj, options, table=table)
     best, held, joints, tried = None, False, None, 0
-    for k in np.flatnonzero(checks.penetration <= tester.options.max_start_penetration):
-        q = hand.joints_from_actuated(closed[k])
-        if tester.start_penetration(stopped[k], rotation[k], q) > tester.options.max_start_penetration:
+    runs = np.flatnonzero(c.penetration <= tester.options.max_start_penetration)
+    for k in runs if only is None else np.intersect1d(runs, [only]):
+        q = hand.joints_from_actuated(c.closed[k])
+        if tester.start_penetration(c.position[k], c.rotation[k], q) > tester.options.max_start_penetration:
             continue
-        execution = tester.execute(stopped[k], rotation[k], q)
+        execution = tester.execute(c.position[k], c.rotation[k], q)
         tried += 1
         if tester.lift_test()[0] if table else tester.gravity_test()[0].all():
             best, held, joints = int(k), True, execution.joints
             break
+    # the exact checks (their epsilon) of the kept candidate, or of all of them to choose one when none held
+    rows = [best] if best is not None else list(range(len(c.choice)))
+    epsilon = evaluate_grasps(hand, obj, c.position[rows], c.rotation[rows],
+                              hand.joints_from_actuated(c.closed[rows])).epsilon
     if best is None:
-        best = int(np.argmax(checks.epsilon))
-        joints = hand.joints_from_actuated(closed[best])
-    palm = stopped[best] + rotation[best] @ p_root_palm
-    return {"palm_position": palm, "palm_rotation": rotation[best] @ R_root_palm,
+        best = int(np.argmax(epsilon))
+        joints = hand.joints_from_actuated(c.closed[best])
+    p_root_palm, R_root_palm = c.palm_in_root
+    palm = c.position[best] + c.rotation[best] @ p_root_palm
+    return {"palm_position": palm, "palm_rotation": c.rotation[best] @ R_root_palm,
             "actuated": hand.actuated_from_joints(joints), "joints": joints, "held": held,
-            "epsilon": float(checks.epsilon[best]), "shift": shift[best],
-            "move": float(np.linalg.norm(palm - palm_position)), "tried": tried, "choice": grid[best]}
+            "epsilon": float(epsilon[rows.index(best)]), "shift": c.shift[best],
+            "move": float(np.linalg.norm(palm - palm_position)), "tried": tried, "choice": c.choice[best]}
+
+
+def place_grasp(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rotation: np.ndarray,
+                actuated: np.ndarray, *, shifts: tuple[float, ...] = DEFAULT_SHIFTS,
+                radial_shifts: tuple[float, ...] = DEFAULT_RADIAL_SHIFTS,
+                oppositions: tuple[float, ...] = DEFAULT_OPPOSITIONS, table: bool = True) -> dict[str, object]:
+    """Place one grasp (see the module docstring) of object ``spec``.
+
+    Args:
+        palm_position: (3,) [m], palm_rotation: (3, 3): the mapped ``T_object_palm``.
+        actuated: (na,) [rad] the mapped (CLIK) actuated coordinates.
+        table: the object stands on a table (at its lowest point): the physics test is a lift from it.
+
+    Returns:
+        the fields of one :class:`Placement` row, by name, and ``choice``, the kept candidate.
+    """
+    return _place_row(hand, spec, palm_position, palm_rotation, actuated, table,
+                      (shifts, radial_shifts, oppositions))[0]
 
 
 @lru_cache(maxsize=16)
 def _object_and_grid(spec: str) -> tuple[GraspObject, GridSignedDistance]:
     """The object of ``spec`` and its cached signed distance, built once per process for the grasps of one object
-    (demonstrations repeat objects, and the group pass places grasps again)."""
+    (demonstrations repeat objects)."""
     obj = parse_spec(spec)
     return obj, GridSignedDistance.build(obj)
 
 
 def _place_row(hand: RobotModel, spec: str, palm_position: np.ndarray, palm_rotation: np.ndarray,
-               actuated: np.ndarray, table: bool, first: tuple | None) -> dict[str, object]:
-    return place_grasp(hand, spec, palm_position, palm_rotation, actuated, table=table, first=first)
+               actuated: np.ndarray, table: bool,
+               grid: tuple[tuple[float, ...], ...] = (DEFAULT_SHIFTS, DEFAULT_RADIAL_SHIFTS, DEFAULT_OPPOSITIONS)
+               ) -> tuple[dict[str, object], _Candidates]:
+    """:func:`place_grasp`'s row, and its candidates (for a second run of one of them)."""
+    obj, cached = _object_and_grid(spec)
+    candidates = _candidates(hand, obj, cached, palm_position, palm_rotation, actuated, *grid)
+    return _run_candidates(hand, obj, candidates, palm_position, table), candidates
+
+
+def _run_one(hand: RobotModel, spec: str, candidates: _Candidates, palm_position: np.ndarray, table: bool,
+             only: int) -> dict[str, object]:
+    return _run_candidates(hand, parse_spec(spec), candidates, palm_position, table, only)
 
 
 def place_grasps(hand_name: str, specs: tuple[str, ...], palm_position: np.ndarray, palm_rotation: np.ndarray,
@@ -181,30 +227,30 @@ def place_grasps(hand_name: str, specs: tuple[str, ...], palm_position: np.ndarr
     """Place N mapped grasps (:func:`place_grasp`), over ``workers`` processes (None: all cores).
 
     With ``groups`` (N,) (e.g. family and grasp type), a second pass makes each group consistent: a grasp that held
-    with another candidate than its group's most frequent kept one (same palm move, same opposition choice) is placed
-    again with that candidate first, and keeps it if it holds. Similar objects then get similar robot grasps, which
-    the synergies and the networks can learn; the first pass alone keeps, per grasp, the candidate nearest the
-    demonstration.
+    with another candidate than its group's most frequent kept one (same palm move, same opposition choice) runs
+    that candidate (as the first pass closed it) in physics, and keeps it if it holds. Similar objects then get
+    similar robot grasps, which the synergies and the networks can learn; the first pass alone keeps, per grasp,
+    the candidate nearest the demonstration.
 
     Args:
         hand_name: built-in hand (or MJCF path) the grasps are of.
         specs: (N,) object specs; palm_position: (N, 3) [m]; palm_rotation: (N, 3, 3); actuated: (N, na) [rad].
         progress: ``progress(done, total)`` after each placement run (the second pass adds to the total).
     """
-    tasks = [(s, p, R, a, table, None) for s, p, R, a in zip(specs, palm_position, palm_rotation, actuated)]
+    tasks = [(s, p, R, a, table) for s, p, R, a in zip(specs, palm_position, palm_rotation, actuated)]
     total, done = len(tasks), 0
 
-    def count(index: int, row: dict[str, object]) -> None:
+    def count(index: int, row: object) -> None:
         nonlocal done
         done += 1
         if progress is not None:
             progress(done, total)
 
-    def place(batch: list[tuple]) -> list[dict[str, object]]:
-        return run_tasks(_place_row, batch, workers=workers, setup=load_robot, setup_args=(hand_name,),
+    def run(function, batch: list[tuple]) -> list:
+        return run_tasks(function, batch, workers=workers, setup=load_robot, setup_args=(hand_name,),
                          on_result=count)
 
-    rows = place(tasks)
+    rows, candidates = (list(column) for column in zip(*run(_place_row, tasks))) if tasks else ([], [])
     if groups is not None:
         modal = {}
         for group in set(groups):
@@ -214,8 +260,10 @@ def place_grasps(hand_name: str, specs: tuple[str, ...], palm_position: np.ndarr
         again = [i for i, (row, g) in enumerate(zip(rows, groups)) if row["held"] and g in modal
                  and row["choice"] != modal[g]]
         total += len(again)
-        for i, row in zip(again, place([(*tasks[i][:-1], modal[groups[i]]) for i in again])):
-            if row["held"] and row["choice"] == modal[groups[i]]:
+        retried = run(_run_one, [(specs[i], candidates[i], palm_position[i], table,
+                                  candidates[i].choice.index(modal[groups[i]])) for i in again])
+        for i, row in zip(again, retried):
+            if row["held"]:
                 rows[i] = row
     return Placement(**{name: np.array([row[name] for row in rows]) for name in Placement.__dataclass_fields__})
 
