@@ -105,12 +105,12 @@ def test_the_render_counts_the_object_pixels_a_camera_sees():
     data = mujoco.MjData(scene.model)
     data.qpos[scene.arm_qpos] = HOME
     mujoco.mj_forward(scene.model, data)
-    seen = np.array([visible_object_pixels(scene, data, azimuth) for azimuth in AZIMUTHS])
+    seen = visible_object_pixels(scene, data, AZIMUTHS)
     assert np.count_nonzero(seen) >= len(AZIMUTHS) - 2  # the arm may hide the ball from a side or two
     assert seen.max() < 0.05 * 160 * 120  # a 6 cm ball at about a metre
     data.qpos[scene.object_qpos:scene.object_qpos + 3] = [0.7, 0.05, -5.0]  # under the floor: out of sight
     mujoco.mj_forward(scene.model, data)
-    assert [visible_object_pixels(scene, data, azimuth) for azimuth in AZIMUTHS] == [0] * len(AZIMUTHS)
+    assert not visible_object_pixels(scene, data, AZIMUTHS).any()
 
 
 @pytest.fixture(scope="module")

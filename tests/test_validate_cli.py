@@ -16,8 +16,9 @@ from synergrasp.objects import get_object
 from synergrasp.robots import load_robot
 from synergrasp.sim.execute import execute_grasp
 from synergrasp.sim.options import ExecutionOptions
-from synergrasp.sim.render import BORDER, FAILURE_RGB, SUCCESS_RGB, render_grasp_grid, tile_images
-from synergrasp.sim.scene import physics_scene
+from synergrasp.sim.render import (BORDER, FAILURE_RGB, SUCCESS_RGB, GraspRenderer, frame_camera, render_grasp_grid,
+                                   tile_images)
+from synergrasp.sim.scene import build_scene, physics_scene
 
 OBJECT = "cylinder:diameter=0.06,height=0.2"
 R_OBJECT_ROOT = np.column_stack([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
@@ -95,6 +96,28 @@ def test_grasp_grid_has_one_cell_per_grasp_with_the_outcome_border(grasp_file_ro
     np.testing.assert_array_equal(grid[height // 2, width + BORDER // 2], FAILURE_RGB)
     cell = grid[BORDER:height - BORDER, BORDER:width - BORDER].astype(int)
     assert cell.std() > 5  # something was drawn, not a blank background
+
+
+def test_a_reused_renderer_draws_what_a_scene_compiled_with_the_pose_draws(grasp_file_rows):
+    """GraspRenderer moves the root body and the object in one compiled scene; each image is the render of a scene
+    compiled with that pose, whatever was drawn before it."""
+    hand, obj = load_robot("barrett"), get_object(OBJECT)
+    g = grasp_file_rows
+    object_position, object_rotation = np.array([0.01, -0.02, 0.03]), R_OBJECT_ROOT.T
+    with GraspRenderer(hand, obj, width=64, height=48) as renderer:
+        reused = [renderer.render(g.joints[k], g.position[k], g.rotation[k]) for k in (1, 0)]
+        moved = renderer.render(g.joints[0], g.position[0], g.rotation[0], object_position, object_rotation)
+    for k, image in zip((1, 0), reused):
+        scene = build_scene(hand, obj, base_position=g.position[k], base_rotation=g.rotation[k], studio=True)
+        data = mujoco.MjData(scene.model)
+        scene.set_joints(data, g.joints[k])
+        mujoco.mj_forward(scene.model, data)
+        with mujoco.Renderer(scene.model, height=48, width=64) as fresh:
+            fresh.update_scene(data, camera=frame_camera(scene.model, data))
+            # the same picture: a compiled pose also moves the scene's extent, which sizes the shadow maps, so a
+            # few edge pixels may differ
+            assert np.mean(image != fresh.render()) < 0.002
+    assert np.mean(reused[0] != reused[1]) > 0.05 and np.mean(moved != reused[1]) > 0.01  # poses that show
 
 
 def test_validate_no_hold_is_recorded_and_the_wrapping_grasp_still_holds(tmp_path, capsys, grasp_file_rows):

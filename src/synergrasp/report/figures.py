@@ -21,7 +21,7 @@ from synergrasp.grasp.record import GraspSet
 from synergrasp.graspable.projection import AXES, PositionProjection
 from synergrasp.graspable.synthesis_run import INIT_JOINTS_COLUMN
 from synergrasp.graspable.space import GraspableSpace
-from synergrasp.sim.render import render_grasp
+from synergrasp.sim.render import GraspRenderer
 from synergrasp.synergy import SynergyBasis
 
 DPI = 100
@@ -81,15 +81,16 @@ def synergy_figure(hand, synergies: SynergyBasis, *, lambdas: Sequence[float] = 
     """
     postures = synergy_joints(synergies, lambdas, n_synergies)
     images, titles = [], []
-    for j, row in enumerate(postures):
-        images.append([])
-        titles.append([])
-        for step, q in zip(lambdas, row):
-            clipped = np.clip(q, hand.joint_lower, hand.joint_upper)
-            images[-1].append(render_grasp(hand, None, clipped, width=image_size[0], height=image_size[1],
-                                           azimuth=azimuth, elevation=elevation))
-            note = " (clipped)" if np.any(clipped != q) else ""
-            titles[-1].append(f"synergy {j + 1}, \u03bb = {step:+g}{note}")
+    with GraspRenderer(hand, None, width=image_size[0], height=image_size[1], azimuth=azimuth,
+                       elevation=elevation) as renderer:
+        for j, row in enumerate(postures):
+            images.append([])
+            titles.append([])
+            for step, q in zip(lambdas, row):
+                clipped = np.clip(q, hand.joint_lower, hand.joint_upper)
+                images[-1].append(renderer.render(clipped))
+                note = " (clipped)" if np.any(clipped != q) else ""
+                titles[-1].append(f"synergy {j + 1}, \u03bb = {step:+g}{note}")
     return _image_grid(images, titles, "Hand synergies: q_mean + \u03bb e_j")
 
 
@@ -106,20 +107,19 @@ def grasp_grid_figure(hand, obj, grasps: GraspSet, indices: Sequence[int], *, co
         raise InvalidParameterError("initial=True needs the init_position and init_rotation columns")
     start_joints = grasps.extra.get(INIT_JOINTS_COLUMN, grasps.joints)
 
-    def render(position, rotation, joints) -> np.ndarray:
-        return render_grasp(hand, obj, joints, base_position=position, base_rotation=rotation,
-                            width=image_size[0], height=image_size[1], azimuth=azimuth, elevation=elevation)
-
     images, titles, labels = [], [], []
-    for first in range(0, len(chosen), columns):
-        group = chosen[first : first + columns]
-        if initial:
-            images.append([render(grasps.init_position[i], grasps.init_rotation[i], start_joints[i]) for i in group])
-            titles.append([f"#{i} start" for i in group])
-            labels.append("start")
-        images.append([render(grasps.position[i], grasps.rotation[i], grasps.joints[i]) for i in group])
-        titles.append([_grasp_title(grasps, i) for i in group])
-        labels.append("final" if initial else "")
+    with GraspRenderer(hand, obj, width=image_size[0], height=image_size[1], azimuth=azimuth,
+                       elevation=elevation) as renderer:
+        for first in range(0, len(chosen), columns):
+            group = chosen[first : first + columns]
+            if initial:
+                images.append([renderer.render(start_joints[i], grasps.init_position[i], grasps.init_rotation[i])
+                               for i in group])
+                titles.append([f"#{i} start" for i in group])
+                labels.append("start")
+            images.append([renderer.render(grasps.joints[i], grasps.position[i], grasps.rotation[i]) for i in group])
+            titles.append([_grasp_title(grasps, i) for i in group])
+            labels.append("final" if initial else "")
     return _image_grid(images, titles, title or f"Grasps of {grasps.hand} on {grasps.object}",
                        row_labels=labels if initial else ())
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import mujoco
@@ -11,7 +12,7 @@ from synergrasp.atomic import atomic_path
 from synergrasp.errors import SynergraspError
 from synergrasp.objects.base import GraspObject
 from synergrasp.robots.model import RobotModel
-from synergrasp.sim.scene import Scene, build_scene
+from synergrasp.sim.scene import OBJECT_BODY, build_scene
 from synergrasp.spatial import matrix_to_quat
 
 
@@ -42,21 +43,71 @@ def frame_camera(model: mujoco.MjModel, data: mujoco.MjData, *, azimuth: float =
     return camera
 
 
-def render_scene(scene: Scene, data: mujoco.MjData, *, width: int = 640, height: int = 480,
-                 azimuth: float = 135.0, elevation: float = -25.0) -> np.ndarray:
-    """(height, width, 3) uint8 RGB image of the scene in state ``data`` (kinematics must be up to date)."""
+def offscreen_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
+    """MuJoCo's offscreen renderer of ``model`` at ``width`` x ``height`` [px] (:class:`RenderError` without a GL
+    context); the caller closes it."""
     try:
-        renderer = mujoco.Renderer(scene.model, height=height, width=width)
+        return mujoco.Renderer(model, height=height, width=width)
     except Exception as error:  # MuJoCo raises plain exceptions from the GL layer
         raise RenderError(
             f"offscreen rendering failed ({' '.join(str(error).split())}); MUJOCO_GL is "
-            f"{__import__('os').environ.get('MUJOCO_GL')!r}: try MUJOCO_GL=egl or osmesa"
+            f"{os.environ.get('MUJOCO_GL')!r}: try MUJOCO_GL=egl or osmesa"
         ) from None
-    try:
-        renderer.update_scene(data, camera=frame_camera(scene.model, data, azimuth=azimuth, elevation=elevation))
-        return renderer.render().copy()
-    finally:
-        renderer.close()
+
+
+class GraspRenderer:
+    """Offscreen renders of one hand (and one object) in any number of poses and postures: the scene is compiled
+    and the GL context made once (each costs a good part of a second), then every render only moves bodies.
+
+    The scene is :func:`~synergrasp.sim.scene.build_scene`'s studio scene; a render puts the hand's root body at
+    ``T_object_root`` and the object at ``T_object`` (its own frame by default) by setting the model's body
+    poses, which is what compiling the scene with them would do. Use it as a context manager, or call
+    :meth:`close`.
+
+    Args:
+        hand: the hand; obj: the object, or None for the hand alone.
+        width, height: image size [px]; azimuth, elevation: camera angles [deg] (see :func:`frame_camera`).
+    """
+
+    def __init__(self, hand: RobotModel, obj: GraspObject | None = None, *, width: int = 640, height: int = 480,
+                 azimuth: float = 135.0, elevation: float = -25.0):
+        self.scene = build_scene(hand, obj, studio=True)
+        model = self.scene.model
+        self.data = mujoco.MjData(model)
+        self._root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, hand.root_body)
+        self._object = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
+        self._home = {body: (model.body_pos[body].copy(), model.body_quat[body].copy())
+                      for body in (self._root, self._object) if body >= 0}
+        self._camera = {"azimuth": azimuth, "elevation": elevation}
+        self._renderer = offscreen_renderer(model, width, height)
+
+    def render(self, joints: np.ndarray | None = None, position: np.ndarray | None = None,
+               rotation: np.ndarray | None = None, object_position: np.ndarray | None = None,
+               object_rotation: np.ndarray | None = None) -> np.ndarray:
+        """(height, width, 3) uint8 RGB image of the hand with joints (nj,) [rad] (default: all zero) at
+        ``T_object_root`` = (``position`` (3,) [m], ``rotation`` (3, 3)) (default: the MJCF's root pose), the
+        object at (``object_position``, ``object_rotation``) in its own frame (default: the origin)."""
+        model, data = self.scene.model, self.data
+        for body, pos, R in ((self._root, position, rotation), (self._object, object_position, object_rotation)):
+            if body >= 0:
+                home_pos, home_quat = self._home[body]
+                model.body_pos[body] = home_pos if pos is None else pos
+                model.body_quat[body] = home_quat if R is None else matrix_to_quat(np.asarray(R, dtype=np.float64))
+        mujoco.mj_resetData(model, data)
+        if joints is not None:
+            self.scene.set_joints(data, np.asarray(joints, dtype=np.float64))
+        mujoco.mj_forward(model, data)
+        self._renderer.update_scene(data, camera=frame_camera(model, data, **self._camera))
+        return self._renderer.render().copy()
+
+    def close(self) -> None:
+        self._renderer.close()
+
+    def __enter__(self) -> GraspRenderer:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
 
 
 def render_grasp(
@@ -71,13 +122,10 @@ def render_grasp(
     azimuth: float = 135.0,
     elevation: float = -25.0,
 ) -> np.ndarray:
-    """Render the hand at ``T_object_root`` with joints (nj,) [rad] (default: all zero) beside the object."""
-    scene = build_scene(hand, obj, base_position=base_position, base_rotation=base_rotation, studio=True)
-    data = mujoco.MjData(scene.model)
-    if joints is not None:
-        scene.set_joints(data, np.asarray(joints, dtype=np.float64))
-    mujoco.mj_forward(scene.model, data)
-    return render_scene(scene, data, width=width, height=height, azimuth=azimuth, elevation=elevation)
+    """Render the hand at ``T_object_root`` with joints (nj,) [rad] (default: all zero) beside the object (one
+    image; :class:`GraspRenderer` for many)."""
+    with GraspRenderer(hand, obj, width=width, height=height, azimuth=azimuth, elevation=elevation) as renderer:
+        return renderer.render(joints, base_position, base_rotation)
 
 
 def save_png(image: np.ndarray, path: str | Path) -> Path:
@@ -125,7 +173,7 @@ def render_grasp_grid(
     azimuth: float = 135.0,
     elevation: float = -25.0,
 ) -> np.ndarray:
-    """A grid image of N grasps, one MuJoCo offscreen render each (one compiled scene and renderer for all).
+    """A grid image of N grasps, one MuJoCo offscreen render each (one :class:`GraspRenderer` for all).
 
     Args:
         hand, obj: the hand and the object.
@@ -139,35 +187,18 @@ def render_grasp_grid(
     Returns:
         (rows x height, columns x width, 3) uint8 RGB image.
     """
-    from synergrasp.sim.scene import physics_scene
-
     position = np.asarray(position, dtype=np.float64).reshape(-1, 3)
     rotation = np.asarray(rotation, dtype=np.float64).reshape(-1, 3, 3)
     joints = np.asarray(joints, dtype=np.float64).reshape(len(position), hand.nj)
-    scene = physics_scene(hand, obj, torque_switch=(), studio=True)
-    data = mujoco.MjData(scene.model)
-    try:
-        renderer = mujoco.Renderer(scene.model, height=height, width=width)
-    except Exception as error:  # MuJoCo raises plain exceptions from the GL layer
-        raise RenderError(f"offscreen rendering failed ({' '.join(str(error).split())}); try MUJOCO_GL=egl or osmesa"
-                          ) from None
     images = np.empty((len(position), height, width, 3), dtype=np.uint8)
-    try:
+    with GraspRenderer(hand, obj, width=width, height=height, azimuth=azimuth, elevation=elevation) as renderer:
         for index in range(len(position)):
-            mujoco.mj_resetData(scene.model, data)
-            scene.set_base(data, position[index], rotation[index])
-            scene.set_joints(data, joints[index])
-            if object_position is not None:
-                data.qpos[scene.object_qpos:scene.object_qpos + 3] = object_position[index]
-            if object_rotation is not None:
-                data.qpos[scene.object_qpos + 3:scene.object_qpos + 7] = matrix_to_quat(object_rotation[index])
-            mujoco.mj_forward(scene.model, data)
-            renderer.update_scene(data, camera=frame_camera(scene.model, data, azimuth=azimuth, elevation=elevation))
-            images[index] = renderer.render()
+            images[index] = renderer.render(
+                joints[index], position[index], rotation[index],
+                None if object_position is None else object_position[index],
+                None if object_rotation is None else object_rotation[index])
             if success is not None:
                 color = SUCCESS_RGB if success[index] else FAILURE_RGB
                 images[index, :BORDER], images[index, -BORDER:] = color, color
                 images[index, :, :BORDER], images[index, :, -BORDER:] = color, color
-    finally:
-        renderer.close()
     return tile_images(images, columns)

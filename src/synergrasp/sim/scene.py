@@ -77,7 +77,7 @@ def add_object(
     friction: float = DEFAULT_FRICTION,
     rgba: tuple[float, float, float, float] = OBJECT_RGBA,
     free: bool = False,
-    density: float = 500.0,
+    density: float = DEFAULT_DENSITY,
     condim: int = 3,
     priority: int = 0,
 ) -> mujoco.MjsBody:
@@ -118,8 +118,14 @@ def add_object(
     return body
 
 
+STUDIO_SHADOW_SIZE = 2048
+"""[px] shadow map size of render scenes (MuJoCo's default 4096 costs 0.19 s per 320 x 240 image with a software
+GL, this 0.12 s, for shadows that look the same at figure sizes)."""
+
+
 def _add_studio(spec: mujoco.MjSpec) -> None:
     """A light-grey gradient background and two lights, for renders."""
+    spec.visual.quality.shadowsize = STUDIO_SHADOW_SIZE
     spec.add_texture(
         name="synergrasp_sky",
         type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
@@ -370,7 +376,7 @@ def physics_scene(
     Args:
         hand: the hand (its MJCF file is loaded anew).
         obj: the object; its frame is the world frame.
-        friction: the object's Coulomb friction coefficient (default 0.5).
+        friction: the object's Coulomb friction coefficient (default :data:`DEFAULT_FRICTION`).
         density: the object's density [kg/m^3], unless ``mass`` is given.
         mass: the object's total mass [kg] (overrides ``density``).
         condim: contact dimensionality of the object's contacts: 1, 3, 4 or 6.
