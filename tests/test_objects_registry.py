@@ -11,6 +11,7 @@ from synergrasp.objects import (
     Cylinder,
     Mesh,
     Sphere,
+    Superquadric,
     Union,
     get_object,
     list_objects,
@@ -81,13 +82,18 @@ def test_mesh_paths_are_object_names(tmp_path):
         get_object(str(tmp_path / "nothing.obj"))
 
 
-def test_union_is_the_minimum_of_its_parts_with_the_argmin_gradient():
-    parts = [Sphere(0.03), Box((0.02, 0.02, 0.05), position=(0.04, 0, 0)), Cylinder(0.01, 0.1, quat=(0.7, 0.7, 0, 0))]
+@pytest.mark.parametrize("far", [0.1, 1.0])
+def test_union_is_the_minimum_of_its_parts_with_the_argmin_gradient(far):
+    """To the bit, although the union skips the parts that cannot be nearest (points ``far`` out make it skip
+    most); a superquadric part (no exact distance) is never skipped."""
+    parts = [Sphere(0.03), Box((0.02, 0.02, 0.05), position=(0.04, 0, 0)), Cylinder(0.01, 0.1, quat=(0.7, 0.7, 0, 0)),
+             Superquadric(0.01, 0.02, 0.015, 0.5, 0.8, position=(-0.05, 0.0, 0.02))]
     union = Union(parts)
-    points = np.random.default_rng(0).uniform(-0.1, 0.1, (500, 3))
+    points = np.random.default_rng(0).uniform(-far, far, (500, 3))
     distance, gradient = union.signed_distance_and_gradient(points)
     stacked = np.stack([p.signed_distance(points) for p in parts])
     np.testing.assert_array_equal(distance, stacked.min(axis=0))
+    np.testing.assert_array_equal(union.signed_distance(points), distance)
     nearest = union.nearest_part(points)
     for index, part in enumerate(parts):
         chosen = nearest == index

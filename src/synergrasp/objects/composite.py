@@ -13,6 +13,10 @@ from synergrasp.errors import InvalidParameterError
 from synergrasp.objects._frames import IDENTITY_QUAT, ORIGIN
 from synergrasp.objects.base import AABB, GraspObject, as_points
 from synergrasp.objects.mujoco_geometry import GeomRecord
+from synergrasp.objects.primitives import Primitive
+
+_BOUND_MARGIN = 1e-12
+"""[m] slack of the part bound (the frame change rounds the distance from the part's centre)."""
 
 if TYPE_CHECKING:  # trimesh is imported where it is used: it takes seconds to load and most runs never need it
     import trimesh
@@ -43,18 +47,51 @@ class Union(GraspObject):
                 )
         object.__setattr__(self, "parts", parts)
 
-    def _stacked(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        results = [part._sdf_and_gradient_flat(points) for part in self.parts]
-        return np.stack([r[0] for r in results]), np.stack([r[1] for r in results])
+    # The union's distance at a point is its parts' minimum. A primitive part with an exact distance is evaluated
+    # only at the points its bound (distance from its centre less its reach) cannot rule out against the smallest
+    # distance so far; the parts go in order and a later part replaces an earlier one only where it is strictly
+    # nearer, so the result is the minimum (the first nearest part's gradient) to the bit, as if every part were
+    # evaluated everywhere. A part's values at a subset of points are those at all points: its frame change
+    # (a matrix product) runs on all points, everything after it is per point. (Query points are finite.)
+    def _candidates(self, part: GraspObject, points: np.ndarray, best: np.ndarray
+                    ) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """(rows of ``points`` the part may be nearest at, or None for all; the points in its frame, or None)."""
+        if not (isinstance(part, Primitive) and part.exact_distance):
+            return None, None
+        local = part._to_local(points)
+        rows = np.flatnonzero(np.linalg.norm(local, axis=1) - part.reach < best + _BOUND_MARGIN)
+        return (None if rows.size == len(points) else rows), local
 
     def _sdf_flat(self, points: np.ndarray) -> np.ndarray:
-        return np.min(np.stack([part._sdf_flat(points) for part in self.parts]), axis=0)
+        best = np.full(points.shape[0], np.inf)
+        for part in self.parts:
+            rows, local = self._candidates(part, points, best)
+            if local is None:
+                best = np.minimum(best, part._sdf_flat(points))
+            elif rows is None:
+                best = np.minimum(best, part._local_sdf(local))
+            elif rows.size:
+                best[rows] = np.minimum(best[rows], part._local_sdf(local[rows]))
+        return best
 
     def _sdf_and_gradient_flat(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        distances, gradients = self._stacked(points)
-        nearest = np.argmin(distances, axis=0)
-        columns = np.arange(points.shape[0])
-        return distances[nearest, columns], gradients[nearest, columns]
+        best = np.full(points.shape[0], np.inf)
+        gradient = np.zeros((points.shape[0], 3))
+        for part in self.parts:
+            rows, local = self._candidates(part, points, best)
+            if local is None:
+                distance, part_gradient = part._sdf_and_gradient_flat(points)
+            else:
+                if rows is None:
+                    distance, local_gradient = part._local_sdf_and_gradient(local)
+                else:
+                    distance, local_gradient = np.full(len(points), np.inf), np.zeros((len(points), 3))
+                    distance[rows], local_gradient[rows] = part._local_sdf_and_gradient(local[rows])
+                part_gradient = local_gradient @ part._rotation.T  # on all points, as the part's own does
+            nearer = distance < best
+            best = np.where(nearer, distance, best)
+            gradient[nearer] = part_gradient[nearer]
+        return best, gradient
 
     def nearest_part(self, points: object) -> np.ndarray:
         """Index (...,) int of the part whose signed distance is smallest at each of ``points`` (..., 3) [m]."""

@@ -8,7 +8,7 @@ from __future__ import annotations
 import abc
 import math
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
@@ -91,6 +91,15 @@ class Primitive(GraspObject):
 
     def _sdf_flat(self, points: np.ndarray) -> np.ndarray:
         return self._local_sdf(self._to_local(points))
+
+    exact_distance: ClassVar[bool] = True
+    """The signed distance is the exact Euclidean one (then :attr:`reach` bounds it from below far away)."""
+
+    @property
+    def reach(self) -> float:
+        """Largest distance [m] from the primitive's centre (``position``) to a point of its solid: the distance of
+        a point ``r`` from the centre to the solid is at least ``r - reach``."""
+        return self._local_farthest(np.zeros(3))
 
     def _sdf_and_gradient_flat(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         distance, gradient = self._local_sdf_and_gradient(self._to_local(points))
@@ -395,6 +404,8 @@ class Superquadric(Primitive):
     by up to about 15 % at 1-5 cm from a 3 x 4 x 5 cm shape (MuJoCo's mesh geom of it is exact, see the tests);
     deep inside its magnitude can exceed the exact one (up to the ratio of the largest to smallest semi-axis).
     """
+
+    exact_distance: ClassVar[bool] = False  # a first-order distance, not bounded by the solid's reach
 
     a: float
     b: float
