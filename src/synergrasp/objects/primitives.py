@@ -8,6 +8,7 @@ from __future__ import annotations
 import abc
 import math
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
@@ -95,7 +96,7 @@ class Primitive(GraspObject):
     exact_distance: ClassVar[bool] = True
     """The signed distance is the exact Euclidean one (then :attr:`reach` bounds it from below far away)."""
 
-    @property
+    @cached_property
     def reach(self) -> float:
         """Largest distance [m] from the primitive's centre (``position``) to a point of its solid: the distance of
         a point ``r`` from the centre to the solid is at least ``r - reach``."""
