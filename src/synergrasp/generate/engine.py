@@ -2,7 +2,7 @@
 
 The object's signed distance is cached once on a grid (:mod:`synergrasp.generate.sdf_grid`) for the loops; the exact
 checks use the exact object. The trials are split into chunks of ``CHUNK_SIZE`` that run in ``workers`` processes
-(:func:`synergrasp.parallel.run_tasks`: the hand, the object and the grid are sent once per process). In each chunk,
+(:func:`synergrasp.parallel.run_tasks`: the hand, the object and the grid are set up once per process). In each chunk,
 batched over its trials, the search of :mod:`synergrasp.generate.search`: the open hand approaches and closes
 (:mod:`synergrasp.generate.closing`) and is checked by :func:`synergrasp.grasp.contacts.evaluate_grasps`; trials that
 fail are re-tried ``restarts`` times from starts rolled about the approach line, the better attempt kept; those still

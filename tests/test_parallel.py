@@ -1,0 +1,59 @@
+"""run_tasks: results in task order whatever the worker count, each call's own state, kept worker processes."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from synergrasp.parallel import close_workers, run_tasks
+
+
+def _state(offset: int) -> dict:
+    return {"offset": offset, "pid": os.getpid()}
+
+
+def _add(state: dict, value: int) -> tuple[int, int]:
+    return value + state["offset"], state["pid"]
+
+
+def _fail_on(state: dict, value: int) -> int:
+    if value == state["offset"]:
+        raise ValueError(f"task {value} fails")
+    return value
+
+
+def test_parallel_equals_serial_in_task_order_with_each_calls_own_state():
+    tasks = [(k,) for k in range(12)]
+    serial = run_tasks(_add, tasks, workers=1, setup=_state, setup_args=(100,))
+    first = run_tasks(_add, tasks, workers=2, setup=_state, setup_args=(100,))
+    second = run_tasks(_add, tasks, workers=2, setup=_state, setup_args=(1000,))  # same workers, new state
+    assert [r[0] for r in first] == [r[0] for r in serial] == [k + 100 for k in range(12)]
+    assert [r[0] for r in second] == [k + 1000 for k in range(12)]
+    workers = {pid for _, pid in first} | {pid for _, pid in second}
+    assert os.getpid() not in workers and len(workers) <= 2  # the second call ran in the kept processes
+    order = []
+    run_tasks(_add, tasks, workers=2, setup=_state, setup_args=(0,), on_result=lambda i, r: order.append(i))
+    assert sorted(order) == list(range(12))
+
+
+def test_a_failing_task_raises_and_ends_the_kept_workers():
+    before = {pid for _, pid in run_tasks(_add, [(k,) for k in range(4)], workers=2, setup=_state,
+                                          setup_args=(0,))}
+    with pytest.raises(ValueError, match="task 3 fails"):
+        run_tasks(_fail_on, [(k,) for k in range(6)], workers=2, setup=_state, setup_args=(3,))
+    after = {pid for _, pid in run_tasks(_add, [(k,) for k in range(4)], workers=2, setup=_state,
+                                         setup_args=(0,))}
+    assert before.isdisjoint(after)  # new processes after the failure
+    close_workers()
+
+
+def _variable(state: tuple, name: str) -> str | None:
+    return os.environ.get(name)
+
+
+def test_workers_see_the_environment_of_the_call(monkeypatch):
+    monkeypatch.setenv("SYNERGRASP_TEST_VARIABLE", "one")
+    assert run_tasks(_variable, [("SYNERGRASP_TEST_VARIABLE",)] * 2, workers=2) == ["one", "one"]
+    monkeypatch.setenv("SYNERGRASP_TEST_VARIABLE", "two")  # the kept processes started with "one"
+    assert run_tasks(_variable, [("SYNERGRASP_TEST_VARIABLE",)] * 2, workers=2) == ["two", "two"]
