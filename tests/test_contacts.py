@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from _generate_hand import CAPSULE_RADIUS, SPHERE_RADIUS, make_test_hand
+from synergrasp.grasp import contacts
 from synergrasp.grasp.contacts import Tolerances, evaluate_grasps, hand_collision_geoms, hand_surface_points
 from synergrasp.grasp.quality import ferrari_canny
 from synergrasp.objects.primitives import Sphere
@@ -91,3 +92,27 @@ def test_tolerances_are_written_as_attributes():
     attrs = Tolerances().attrs()
     assert attrs["tolerance_penetration"] == 1e-3 and attrs["tolerance_contact_distance"] == 2e-3
     assert attrs["tolerance_min_contacts"] == 3
+
+
+def _nearest_by_all_pairs(fine: np.ndarray, coarse: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    gap = np.linalg.norm(fine[:, None, :] - coarse[None], axis=2)
+    nearest = np.argmin(gap, axis=1)
+    return nearest, gap[np.arange(len(fine)), nearest]
+
+
+def test_nearest_coarse_samples_in_blocks_and_for_a_mesh_geom_equal_all_pairs(monkeypatch):
+    """The fine-to-coarse sample search runs in bounded blocks, and for equal sets (a mesh geom's vertices) needs
+    no search; both give the all-pairs answer to the bit (first of equals included)."""
+    rng = np.random.default_rng(3)
+    fine, coarse = rng.normal(size=(700, 3)), rng.normal(size=(90, 3))
+    monkeypatch.setattr(contacts, "_PAIR_BLOCK", 1000)  # 11 rows per block
+    for a, b in zip(contacts._nearest_samples(fine, coarse), _nearest_by_all_pairs(fine, coarse)):
+        np.testing.assert_array_equal(a, b)
+    vertices = np.concatenate([coarse, coarse[:7]])[rng.permutation(97)]  # with duplicated vertices
+    for a, b in zip(contacts._nearest_samples(vertices, vertices), _nearest_by_all_pairs(vertices, vertices)):
+        np.testing.assert_array_equal(a, b)
+    # a 40,000-vertex mesh geom: all pairs would need 38 GB
+    big = rng.normal(size=(40_000, 3))
+    nearest, distance = contacts._nearest_samples(big, big.copy())
+    np.testing.assert_array_equal(nearest, np.arange(40_000))
+    assert not distance.any()

@@ -354,6 +354,26 @@ def _covering_radius(spacing: float) -> float:
 _ASCENT_STEPS = 6
 
 
+_PAIR_BLOCK = 2_000_000
+"""(fine, coarse) sample pairs measured at once by :func:`_nearest_samples` (bounds its memory to about 64 MB)."""
+
+
+def _nearest_samples(fine: np.ndarray, coarse: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each of ``fine`` (n, 3): the index of the nearest of ``coarse`` (m, 3) (the first of equals) and its
+    distance [m]. The same sets (a mesh geom samples its vertices and face centres at any spacing) need no search:
+    each point's nearest is its first copy, at distance 0."""
+    if fine.shape == coarse.shape and np.array_equal(fine, coarse):
+        _, first, copy = np.unique(fine, axis=0, return_index=True, return_inverse=True)
+        return first[copy.ravel()], np.zeros(len(fine))
+    nearest, distance = np.empty(len(fine), dtype=np.int64), np.empty(len(fine))
+    rows = max(1, _PAIR_BLOCK // max(1, len(coarse)))
+    for start in range(0, len(fine), rows):
+        gap = np.linalg.norm(fine[start:start + rows, None, :] - coarse[None], axis=2)
+        nearest[start:start + rows] = np.argmin(gap, axis=1)
+        distance[start:start + rows] = gap[np.arange(len(gap)), nearest[start:start + rows]]
+    return nearest, distance
+
+
 @lru_cache(maxsize=32)
 def _fine_samples(hand: RobotModel, coarse_spacing: float, fine_spacing: float) -> tuple[tuple[np.ndarray, ...], ...]:
     """Per geom: fine samples (n, 3) in the body frame, the coarse sample (column of the coarse set) nearest each,
@@ -364,9 +384,8 @@ def _fine_samples(hand: RobotModel, coarse_spacing: float, fine_spacing: float) 
     for g, geom in enumerate(geoms):
         fine = geom.surface_samples(fine_spacing)
         columns = np.flatnonzero(coarse.geom == g)
-        gap = np.linalg.norm(fine[:, None, :] - coarse.local[columns][None], axis=2)
-        nearest = np.argmin(gap, axis=1)
-        out.append((fine, columns[nearest], gap[np.arange(len(fine)), nearest]))
+        nearest, distance = _nearest_samples(fine, coarse.local[columns])
+        out.append((fine, columns[nearest], distance))
     return tuple(out)
 
 
