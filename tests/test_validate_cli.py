@@ -16,9 +16,11 @@ from synergrasp.objects import get_object
 from synergrasp.robots import load_robot
 from synergrasp.sim.execute import execute_grasp
 from synergrasp.sim.options import ExecutionOptions
-from synergrasp.sim.render import (BORDER, FAILURE_RGB, SUCCESS_RGB, GraspRenderer, frame_camera, render_grasp_grid,
-                                   tile_images)
+from synergrasp.sim.render import (BORDER, FAILURE_RGB, FRAME_AXIS_LENGTH, SUCCESS_RGB, GraspRenderer, draw_frames,
+                                   frame_camera, render_grasp_grid, tile_images)
 from synergrasp.sim.scene import build_scene, physics_scene
+
+from model_checks import USER_HAND
 
 OBJECT = "cylinder:diameter=0.06,height=0.2"
 R_OBJECT_ROOT = np.column_stack([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
@@ -118,6 +120,45 @@ def test_a_reused_renderer_draws_what_a_scene_compiled_with_the_pose_draws(grasp
             # few edge pixels may differ
             assert np.mean(image != fresh.render()) < 0.002
     assert np.mean(reused[0] != reused[1]) > 0.05 and np.mean(moved != reused[1]) > 0.01  # poses that show
+
+
+@pytest.mark.parametrize("free", [False, True])
+def test_the_renderer_puts_the_hand_root_where_it_is_asked(tmp_path, free):
+    """By the body pose for a fixed root, by the free joint for a root on one (a free root's body pose is only its
+    joint's start)."""
+    path = tmp_path / "hand.xml"
+    path.write_text(USER_HAND.replace('<body name="palm_body">', '<body name="palm_body" pos="0.1 0 0">'
+                                      + ("<freejoint/>" if free else "")))
+    hand = load_robot(path)
+    position, rotation = np.array([0.02, -0.03, 0.2]), R_OBJECT_ROOT
+    with GraspRenderer(hand, get_object(OBJECT), width=32, height=24) as renderer:
+        renderer.render(np.zeros(hand.nj), position, rotation)
+        root = mujoco.mj_name2id(renderer.scene.model, mujoco.mjtObj.mjOBJ_BODY, "palm_body")
+        np.testing.assert_allclose(renderer.data.xpos[root], position, atol=1e-12)
+        np.testing.assert_allclose(renderer.data.xmat[root].reshape(3, 3), rotation, atol=1e-12)
+        renderer.render()  # no pose: the MJCF's
+        np.testing.assert_allclose(renderer.data.xpos[root], [0.1, 0.0, 0.0], atol=1e-12)
+
+
+def test_frames_mark_the_palm_site_its_approach_axis_and_the_fingertips():
+    hand = load_robot("barrett")
+    with GraspRenderer(hand, None, width=160, height=120) as renderer:
+        plain = renderer.render()
+        framed = renderer.render(frames=True)
+        scene, model, data = renderer._renderer.scene, renderer.scene.model, renderer.data
+        palm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, hand.palm_site)
+        before = scene.ngeom
+        added = draw_frames(scene, model, data, hand)
+        assert added == 4 + len(hand.fingertip_sites) + len(hand.contact_sites) and scene.ngeom == before + added
+        approach = scene.geoms[before + 3]  # x, y, z, then the approach arrow: from the palm site along its axis
+        np.testing.assert_allclose(approach.pos, data.site_xpos[palm], atol=1e-6)
+        axis = data.site_xmat[palm].reshape(3, 3) @ hand.approach_axis
+        np.testing.assert_allclose(approach.mat.reshape(3, 3)[:, 2], axis, atol=1e-6)
+        np.testing.assert_allclose(approach.size[2], 2 * FRAME_AXIS_LENGTH, rtol=1e-6)
+        tip = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, hand.fingertip_sites[0])
+        np.testing.assert_allclose(scene.geoms[before + 4].pos, data.site_xpos[tip], atol=1e-6)
+    yellow = lambda image: np.count_nonzero((image[..., 0] > 180) & (image[..., 1] > 150) & (image[..., 2] < 80))  # noqa: E731
+    assert yellow(plain) == 0 < yellow(framed)
 
 
 def test_validate_no_hold_is_recorded_and_the_wrapping_grasp_still_holds(tmp_path, capsys, grasp_file_rows):

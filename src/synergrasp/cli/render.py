@@ -26,6 +26,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--height", type=int, default=480)
     parser.add_argument("--azimuth", type=float, default=135.0, help="camera azimuth [deg]")
     parser.add_argument("--elevation", type=float, default=-25.0, help="camera elevation [deg]")
+    parser.add_argument("--frames", action="store_true",
+                        help="draw what the tool takes from the model and sidecar: the palm frame (x red, y green, "
+                        "z blue), the approach axis (yellow), fingertip (magenta) and contact (cyan) sites")
     parser.add_argument("--out", required=True, metavar="FILE.png")
     parser.set_defaults(handler=run_render)
 
@@ -66,7 +69,8 @@ def run_render(args: argparse.Namespace) -> int:
             )
         joints = values
     image = render_grasp(hand, obj, joints, base_position=base_position, base_rotation=base_rotation,
-                         width=args.width, height=args.height, azimuth=args.azimuth, elevation=args.elevation)
+                         width=args.width, height=args.height, azimuth=args.azimuth, elevation=args.elevation,
+                         frames=args.frames)
     path = save_png(image, args.out)
     print(path)
     return 0

@@ -17,10 +17,10 @@ from synergrasp.progress import Console
 from synergrasp.report.html import Section, write_report
 
 PAPERS = (1, 2)
-EXPECTED_MINUTES = {None: 12, 1: 5, 2: 7}
+EXPECTED_MINUTES = {None: 9, 1: 4, 2: 6}
 """[min] how long a fresh run takes on the 2-core reference machine of docs/benchmarks.md, by ``paper``, rounded up
-(its step table: paper 1's steps 4.1 min, paper 2's 6.5 min, 10.6 min in all; nearly the same code, before the
-closing-direction change, took 12.3 min an hour earlier on the same machine)."""
+(its step table: paper 1's steps 3.1 min, paper 2's 5.5 min, 8.6 min in all; that machine's speed drifts by 10 %
+and more from hour to hour)."""
 
 
 def run_demo(out: str | Path, *, paper: int | None = None, paper1: Paper1Settings | None = None,

@@ -55,6 +55,51 @@ def offscreen_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco
         ) from None
 
 
+FRAME_AXIS_LENGTH = 0.05
+"""[m] length of the palm frame's axes drawn by :func:`draw_frames` (the approach axis: twice this)."""
+FRAME_RGBA = {"x": (0.85, 0.15, 0.15, 1.0), "y": (0.15, 0.7, 0.2, 1.0), "z": (0.2, 0.35, 0.9, 1.0),
+              "approach": (0.95, 0.8, 0.05, 1.0), "fingertip": (0.85, 0.1, 0.85, 1.0), "contact": (0.1, 0.8, 0.85, 1.0)}
+"""Colours of what :func:`draw_frames` draws."""
+
+
+def draw_frames(scene: mujoco.MjvScene, model: mujoco.MjModel, data: mujoco.MjData, hand: RobotModel) -> int:
+    """Add to a visual ``scene`` what the tool takes from the hand's model and sidecar (kinematics of ``data``
+    current): the palm site's frame (x red, y green, z blue arrows of :data:`FRAME_AXIS_LENGTH`) and its approach
+    axis (yellow, twice as long), a magenta ball at each fingertip site, a cyan one at each contact site. Sites the
+    model lacks are skipped. Returns how many geoms were added (as many as ``scene`` has room for)."""
+    shapes = []
+
+    def site(name: str | None) -> int:
+        return -1 if name is None else mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, name)
+
+    palm = site(hand.palm_site)
+    if palm >= 0:
+        origin, axes = data.site_xpos[palm], data.site_xmat[palm].reshape(3, 3)
+        for k, name in enumerate("xyz"):
+            shapes.append(("arrow", origin, origin + FRAME_AXIS_LENGTH * axes[:, k], FRAME_RGBA[name]))
+        if hand.approach_axis is not None:
+            approach = axes @ np.asarray(hand.approach_axis, dtype=np.float64)
+            shapes.append(("arrow", origin, origin + 2 * FRAME_AXIS_LENGTH * approach, FRAME_RGBA["approach"]))
+    for kind, names in (("fingertip", hand.fingertip_sites), ("contact", hand.contact_sites)):
+        for name in names:
+            if site(name) >= 0:
+                shapes.append(("ball", data.site_xpos[site(name)], None, FRAME_RGBA[kind]))
+    added = 0
+    for kind, start, end, rgba in shapes:
+        if scene.ngeom >= scene.maxgeom:
+            break
+        geom = scene.geoms[scene.ngeom]
+        size = np.array([0.005 if kind == "ball" else 0.0, 0.0, 0.0])
+        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_SPHERE, size, np.asarray(start, dtype=np.float64),
+                            np.eye(3).ravel(), np.asarray(rgba, dtype=np.float32))
+        if kind == "arrow":
+            mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, 0.004, np.asarray(start, dtype=np.float64),
+                                 np.asarray(end, dtype=np.float64))
+        scene.ngeom += 1
+        added += 1
+    return added
+
+
 class GraspRenderer:
     """Offscreen renders of one hand (and one object) in any number of poses and postures: the scene is compiled
     and the GL context made once (each costs a good part of a second), then every render only moves bodies.
@@ -78,15 +123,20 @@ class GraspRenderer:
         self._object = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
         self._home = {body: (model.body_pos[body].copy(), model.body_quat[body].copy())
                       for body in (self._root, self._object) if body >= 0}
+        # a root body on a free joint is placed by its joint's qpos (the body pose is only its qpos0)
+        joint = int(model.body_jntadr[self._root]) if self._root >= 0 and model.body_jntnum[self._root] else -1
+        free = joint >= 0 and model.jnt_type[joint] == mujoco.mjtJoint.mjJNT_FREE
+        self._root_qpos = int(model.jnt_qposadr[joint]) if free else None
         self._camera = {"azimuth": azimuth, "elevation": elevation}
         self._renderer = offscreen_renderer(model, width, height)
 
     def render(self, joints: np.ndarray | None = None, position: np.ndarray | None = None,
                rotation: np.ndarray | None = None, object_position: np.ndarray | None = None,
-               object_rotation: np.ndarray | None = None) -> np.ndarray:
+               object_rotation: np.ndarray | None = None, *, frames: bool = False) -> np.ndarray:
         """(height, width, 3) uint8 RGB image of the hand with joints (nj,) [rad] (default: all zero) at
         ``T_object_root`` = (``position`` (3,) [m], ``rotation`` (3, 3)) (default: the MJCF's root pose), the
-        object at (``object_position``, ``object_rotation``) in its own frame (default: the origin)."""
+        object at (``object_position``, ``object_rotation``) in its own frame (default: the origin); ``frames``:
+        with :func:`draw_frames`' palm frame, approach axis, fingertips and contact sites."""
         model, data = self.scene.model, self.data
         for body, pos, R in ((self._root, position, rotation), (self._object, object_position, object_rotation)):
             if body >= 0:
@@ -94,10 +144,16 @@ class GraspRenderer:
                 model.body_pos[body] = home_pos if pos is None else pos
                 model.body_quat[body] = home_quat if R is None else matrix_to_quat(np.asarray(R, dtype=np.float64))
         mujoco.mj_resetData(model, data)
+        if self._root_qpos is not None and position is not None:
+            data.qpos[self._root_qpos:self._root_qpos + 3] = position
+        if self._root_qpos is not None and rotation is not None:
+            data.qpos[self._root_qpos + 3:self._root_qpos + 7] = matrix_to_quat(np.asarray(rotation, dtype=np.float64))
         if joints is not None:
             self.scene.set_joints(data, np.asarray(joints, dtype=np.float64))
         mujoco.mj_forward(model, data)
         self._renderer.update_scene(data, camera=frame_camera(model, data, **self._camera))
+        if frames:
+            draw_frames(self._renderer.scene, model, data, self.scene.hand)
         return self._renderer.render().copy()
 
     def close(self) -> None:
@@ -121,11 +177,12 @@ def render_grasp(
     height: int = 480,
     azimuth: float = 135.0,
     elevation: float = -25.0,
+    frames: bool = False,
 ) -> np.ndarray:
     """Render the hand at ``T_object_root`` with joints (nj,) [rad] (default: all zero) beside the object (one
-    image; :class:`GraspRenderer` for many)."""
+    image; :class:`GraspRenderer` for many); ``frames``: see :meth:`GraspRenderer.render`."""
     with GraspRenderer(hand, obj, width=width, height=height, azimuth=azimuth, elevation=elevation) as renderer:
-        return renderer.render(joints, base_position, base_rotation)
+        return renderer.render(joints, base_position, base_rotation, frames=frames)
 
 
 def save_png(image: np.ndarray, path: str | Path) -> Path:
