@@ -5,7 +5,8 @@ import pytest
 
 from _generate_hand import CAPSULE_RADIUS, SPHERE_RADIUS, make_test_hand
 from synergrasp.grasp import contacts
-from synergrasp.grasp.contacts import Tolerances, evaluate_grasps, hand_collision_geoms, hand_surface_points
+from synergrasp.grasp.contacts import (Tolerances, evaluate_grasps, grasp_penetration, hand_collision_geoms,
+                                       hand_surface_points)
 from synergrasp.grasp.quality import ferrari_canny
 from synergrasp.objects.primitives import Sphere
 
@@ -55,6 +56,9 @@ def test_pushed_into_the_sphere_the_penetration_is_measured(depth):
     result = _evaluate((-depth, 0.0, 0.0))
     assert result.penetration[0] == pytest.approx(depth, abs=2e-4)
     assert not result.feasible[0]
+    # the penetration alone, without the contacts and the wrench hulls: the same value
+    assert grasp_penetration(HAND, BALL, np.array([-depth, 0.0, 0.0]), np.eye(3), np.zeros(3))[0] == \
+        result.penetration[0]
 
 
 def test_pulled_away_there_are_no_contacts():
