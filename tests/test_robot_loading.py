@@ -162,6 +162,16 @@ def test_unknown_name_lists_the_builtins_and_bad_files_fail_clearly(tmp_path):
     )
     with pytest.raises(ModelError, match="only hinge and slide joints"):
         load_robot(ball)
+    # a tendon actuator (Shadow's J1 + J2) is refused, not read as a joint actuator of the tendon's index
+    tendon = tmp_path / "tendon.xml"
+    tendon.write_text(
+        USER_HAND.replace('<equality><joint joint1="right_j" joint2="left_j"/></equality>',
+                          '<tendon><fixed name="both"><joint joint="left_j" coef="1"/><joint joint="right_j" '
+                          'coef="1"/></fixed></tendon>')
+        .replace('<position joint="left_j" kp="5"/>', '<position name="close" tendon="both" kp="5"/>')
+    )
+    with pytest.raises(ModelError, match="actuator close has a tendon transmission; only joint actuators"):
+        load_robot(tendon)
 
 
 SITES_SIDECAR = '''palm_site = "palm_frame"

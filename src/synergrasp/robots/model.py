@@ -437,6 +437,13 @@ def compile_model(
         joint_ids.append(j)
     if not joint_ids:
         raise ModelError(f"{name}: the robot has no hinge or slide joint")
+    joint_transmissions = (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT))
+    for a in range(m.nu):  # the kinematic model maps each actuator to the joint it drives: refuse what it cannot
+        if int(m.actuator_trntype[a]) not in joint_transmissions:
+            kind_name = mujoco.mjtTrn(int(m.actuator_trntype[a])).name.removeprefix("mjTRN_").lower()
+            raise ModelError(
+                f"{name}: actuator {_name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a)} has a {kind_name} transmission; "
+                "only joint actuators are supported (tendon actuators are not yet)")
     lower = np.array([m.jnt_range[j, 0] if m.jnt_limited[j] else -np.inf for j in joint_ids])
     upper = np.array([m.jnt_range[j, 1] if m.jnt_limited[j] else np.inf for j in joint_ids])
     actuated, C, offset = _coupling(m, joint_ids)
