@@ -30,7 +30,7 @@ from typing import Any
 from synergrasp._validation import check_workers
 
 _STATE: dict[str, Any] = {}  # in a worker process: the call whose state it holds, and that state
-_POOL: dict[str, Any] = {}  # in the parent: the kept worker processes and their count
+_POOL: dict[str, Any] = {}  # in the parent: the kept worker processes, their count and the environment they got
 _CALLS = itertools.count()
 
 
