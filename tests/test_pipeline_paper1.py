@@ -113,15 +113,8 @@ def test_parallel_experiment_equals_the_serial_one(run):
     networks = read_mnn(out / "mnn.h5")
     serial = run_experiment(networks, GRASPS, options=TINY.reach, workers=1)
     recorded = json.loads((out / "experiment.json").read_text())  # written by 2 worker processes
-    # the same outcomes in the same order; the distances to 1 mm (the workers' numerics differ in the last bits, e.g.
-    # BLAS threads, and contact dynamics carry that into the sub-micrometre rise of an object left on the table)
-    expected = serial.to_dict()
-    assert [{k: v for k, v in g.items() if not isinstance(v, float)} for g in expected["grasps"]] == \
-        [{k: v for k, v in g.items() if not isinstance(v, float)} for g in recorded["grasps"]]
-    for mine, theirs in zip(expected["grasps"], recorded["grasps"]):
-        for key, value in mine.items():
-            if isinstance(value, float):
-                assert theirs[key] == pytest.approx(value, abs=1e-3), key
+    # the same outcomes in the same order, and the same distances to the last bit (JSON keeps a float's digits)
+    assert serial.to_dict()["grasps"] == recorded["grasps"]
 
 
 def test_training_objects_round_trip_through_the_model_file(tmp_path):

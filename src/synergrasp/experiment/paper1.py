@@ -9,9 +9,8 @@ synthetic demonstration plan (:func:`synergrasp.demonstration.synthetic.demonstr
 inputs (sizes), not by spelling.
 
 The runs are independent: ``run_experiment(..., workers=N)`` spreads them over N processes, each building its own
-MuJoCo scene from the object spec (MuJoCo objects do not pickle). The records come in the input order, with the
-outcomes of a run in one process; distances can differ from it in the last bits (the processes' numerics, e.g. BLAS
-threads, differ, and contact dynamics carry that on).
+MuJoCo scene from the object spec (MuJoCo objects do not pickle). The records come in the input order and are those
+of a run in one process to the last bit (tested).
 """
 
 from __future__ import annotations
