@@ -1,5 +1,6 @@
 """Placement of mapped grasps on their objects: the azimuth turn of symmetric objects, the table physics test (lift,
-hand-object penetration only), and a mapped SVH power grasp that penetrates its cylinder placed into one that lifts it.
+hand-object penetration only), a mapped SVH power grasp that penetrates its cylinder placed into one that lifts it, and
+the same placements whatever the worker count.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import pytest
 
 from synergrasp.io.robot_grasps import RobotGrasps
 from synergrasp.mapping.demonstrations import canonical_azimuth
-from synergrasp.mapping.placement import DEFAULT_RADIAL_SHIFTS, DEFAULT_SHIFTS, place_grasp
+from synergrasp.mapping.placement import DEFAULT_RADIAL_SHIFTS, DEFAULT_SHIFTS, place_grasp, place_grasps
 from synergrasp.objects import parse_spec
 from synergrasp.robots import load_robot, site_poses
 from synergrasp.sim.validate import GraspTester
@@ -122,3 +123,19 @@ def test_placement_turns_a_penetrating_mapped_grasp_into_one_that_lifts(svh, tab
     table_tester.execute(position, rotation, placed["joints"], close=False)
     held, rise = table_tester.lift_test()
     assert not held and rise < 0.02
+
+
+@pytest.mark.slow
+def test_placement_over_worker_processes_equals_the_serial_one():
+    """Three mapped grasps of one group (the group pass on): every field to the last bit, whatever the
+    worker count (issue 19: results do not depend on the workers)."""
+    mapped_palm = np.array([-0.0295, -0.0296, -0.0157])
+    actuated = np.array([0.0, 0.8495, 0.7985, 1.2214, 0.7985, 1.334, 0.8898, 0.0, 0.7776])
+    palms = np.stack([mapped_palm, mapped_palm + [0.0, 0.0, 0.01], mapped_palm + [0.005, -0.005, 0.0]])
+    specs = (CYLINDER, "cylinder:diameter=0.055,height=0.2", CYLINDER)
+    arguments = ("schunk_svh", specs, palms, np.stack([R_SIDE] * 3), np.stack([actuated] * 3))
+    serial = place_grasps(*arguments, groups=("cylinder/power",) * 3, workers=1)
+    parallel = place_grasps(*arguments, groups=("cylinder/power",) * 3, workers=2)
+    assert serial.held.any()  # something to compare beyond the fallback
+    for name in serial.__dataclass_fields__:
+        np.testing.assert_array_equal(getattr(parallel, name), getattr(serial, name), err_msg=name)
