@@ -25,8 +25,8 @@ from synergrasp.generate.problem import (
     project_witness,
 )
 from synergrasp.generate.trials import Trials
-from synergrasp.robots.hand_closing import actuated_bounds, closing_directions, open_hand
 from synergrasp.grasp.contacts import hand_collision_geoms
+from synergrasp.robots.hand_closing import actuated_bounds, closing_directions, open_hand
 from synergrasp.robots.kinematics import body_poses, site_poses
 from synergrasp.robots.model import RobotModel
 

@@ -39,10 +39,10 @@ from synergrasp.grasp.contacts import (
     hand_surface_points,
     points_in_object_frame,
 )
+from synergrasp.robots.hand_closing import actuated_bounds
 from synergrasp.robots.kinematics import body_poses, point_jacobians
 from synergrasp.robots.model import RobotModel
 from synergrasp.spatial import matrix_exp, skew
-from synergrasp.robots.hand_closing import actuated_bounds
 
 POSE_DOF = 6
 WRENCH_DIM = 6

@@ -42,11 +42,11 @@ from synergrasp.generate.problem import GraspProblem
 from synergrasp.generate.sdf_grid import GridSignedDistance
 from synergrasp.generate.search import DEFAULT_CLEARANCE, BestGrasps, approach_clear
 from synergrasp.generate.solver import DEFAULT_ITERATIONS
-from synergrasp.robots.hand_closing import open_hand
 from synergrasp.grasp.contacts import GraspEvaluation, SignedDistanceObject, Tolerances, evaluate_grasps
 from synergrasp.grasp.record import GraspSet
 from synergrasp.parallel import run_tasks
 from synergrasp.progress import ProgressCallback
+from synergrasp.robots.hand_closing import open_hand
 from synergrasp.robots.kinematics import site_poses
 from synergrasp.robots.model import RobotModel
 from synergrasp.spatial import matrix_exp, rotation_angle

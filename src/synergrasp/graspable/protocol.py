@@ -18,7 +18,6 @@ from synergrasp.graspable.paper import PAPER_START_RADIUS
 from synergrasp.graspable.synthesis import SynthesisResult
 
 
-
 def perpendicular_basis(direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit vectors (batch, 3) completing unit ``direction`` (batch, 3) to a right-handed frame ``(e1, e2, d)``."""
     helper = np.zeros_like(direction)

@@ -616,17 +616,21 @@ def _names_of(meta: dict, key: str, m: mujoco.MjModel, kind: mujoco.mjtObj, labe
     return names
 
 
-def _compile_file(path: Path, sites: tuple = (), name: str = "") -> mujoco.MjModel:
-    """The compiled MJCF file, with the sidecar's ``sites`` added (through ``MjSpec``) when it has any."""
+def _load_file(path: Path, meta: dict, name: str) -> RobotModel:
+    """The robot of MJCF file ``path`` with sidecar data ``meta``: the file compiled with the sidecar's sites added
+    (through ``MjSpec`` when it has any), then :func:`compile_model`."""
+    sites = parse_sidecar_sites(meta, name)
     try:
-        if not sites:
-            return mujoco.MjModel.from_xml_path(str(path))
-        spec = mujoco.MjSpec.from_file(str(path))
-        add_sidecar_sites(spec, sites, name)
-        return spec.compile()
+        if sites:
+            spec = mujoco.MjSpec.from_file(str(path))
+            add_sidecar_sites(spec, sites, name)
+            m = spec.compile()
+        else:
+            m = mujoco.MjModel.from_xml_path(str(path))
     except ValueError as error:
         message = " ".join(str(error).split())
         raise ModelError(f"MJCF {path} does not compile: {message}") from None
+    return compile_model(m, name=name, mjcf_path=path.resolve(), sidecar=meta)
 
 
 def builtin_robot_names() -> tuple[str, ...]:
@@ -659,9 +663,7 @@ def load_robot(name_or_path: str | Path, *, sidecar: str | Path | None = None) -
     sidecar_path = Path(sidecar).expanduser() if sidecar is not None else _find_sidecar(path)
     if sidecar_path is not None and not sidecar_path.is_file():
         raise ModelError(f"sidecar {sidecar_path} does not exist")
-    meta = _load_sidecar(sidecar_path)
-    sites = parse_sidecar_sites(meta, text)
-    return compile_model(_compile_file(path, sites, text), name=text, mjcf_path=path.resolve(), sidecar=meta)
+    return _load_file(path, _load_sidecar(sidecar_path), text)
 
 
 _CACHE: dict[str, RobotModel] = {}
@@ -669,8 +671,5 @@ _CACHE: dict[str, RobotModel] = {}
 
 def _load_cached(name: str) -> RobotModel:
     if name not in _CACHE:
-        path = MODELS_DIR / f"{name}.xml"
-        meta = _load_sidecar(MODELS_DIR / f"{name}.toml")
-        _CACHE[name] = compile_model(_compile_file(path, parse_sidecar_sites(meta, name), name), name=name,
-                                     mjcf_path=path.resolve(), sidecar=meta)
+        _CACHE[name] = _load_file(MODELS_DIR / f"{name}.xml", _load_sidecar(MODELS_DIR / f"{name}.toml"), name)
     return _CACHE[name]

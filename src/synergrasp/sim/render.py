@@ -121,12 +121,13 @@ class GraspRenderer:
         self.data = mujoco.MjData(model)
         self._root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, hand.root_body)
         self._object = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
-        self._home = {body: (model.body_pos[body].copy(), model.body_quat[body].copy())
-                      for body in (self._root, self._object) if body >= 0}
-        # a root body on a free joint is placed by its joint's qpos (the body pose is only its qpos0)
+        # a root body on a free joint is placed by its joint's qpos (the body pose is only its qpos0), any other
+        # body by its pose in the model
         joint = int(model.body_jntadr[self._root]) if self._root >= 0 and model.body_jntnum[self._root] else -1
         free = joint >= 0 and model.jnt_type[joint] == mujoco.mjtJoint.mjJNT_FREE
         self._root_qpos = int(model.jnt_qposadr[joint]) if free else None
+        self._home = {body: (model.body_pos[body].copy(), model.body_quat[body].copy())
+                      for body in (-1 if free else self._root, self._object) if body >= 0}
         self._camera = {"azimuth": azimuth, "elevation": elevation}
         self._renderer = offscreen_renderer(model, width, height)
 
@@ -139,7 +140,7 @@ class GraspRenderer:
         with :func:`draw_frames`' palm frame, approach axis, fingertips and contact sites."""
         model, data = self.scene.model, self.data
         for body, pos, R in ((self._root, position, rotation), (self._object, object_position, object_rotation)):
-            if body >= 0:
+            if body in self._home:
                 home_pos, home_quat = self._home[body]
                 model.body_pos[body] = home_pos if pos is None else pos
                 model.body_quat[body] = home_quat if R is None else matrix_to_quat(np.asarray(R, dtype=np.float64))
