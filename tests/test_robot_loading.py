@@ -12,6 +12,8 @@ from synergrasp.robots import builtin_robot_names, load_robot
 
 from model_checks import USER_HAND
 
+from synergrasp.robots.inference import FINGERTIP_PREFIX, PALM_SITE
+
 
 
 def test_every_builtin_loads_with_consistent_coupling():
@@ -84,16 +86,35 @@ def test_a_misnamed_sidecar_is_an_error_not_ignored(tmp_path):
                                          "to no MJCF file"):
         load_robot(path)
     (tmp_path / "hand.xml").write_text(USER_HAND)  # now it is hand.xml's: right_hand.xml gets the defaults
-    assert load_robot(path).palm_site is None and load_robot(tmp_path / "hand.xml").palm_site == "palm_centre"
+    assert load_robot(path).palm_site == PALM_SITE and load_robot(tmp_path / "hand.xml").palm_site == "palm_centre"
 
 
-def test_user_hand_without_sidecar_gets_defaults(tmp_path):
+def test_user_hand_without_sidecar_gets_inferred_frames(tmp_path):
+    """The gripper's palm is a 6 x 6 x 2 cm box with two fingers on its +z face that flex toward each other: the
+    inferred palm frame sits at the centre of that face with +z as approach axis, and each fingertip site on the
+    inner side of its capsule's end (the support point of pad + tip / 2, within the support directions' spacing)."""
+    from synergrasp.robots import site_poses
+
     path = tmp_path / "gripper.xml"
     path.write_text(USER_HAND)
     hand = load_robot(str(path))
-    assert hand.palm_site is None
-    np.testing.assert_allclose(hand.approach_axis, [0, 0, 1])
-    assert set(hand.contact_sites) == {"palm_centre", "left_tip", "right_tip"}
+    assert hand.palm_site == PALM_SITE and hand.inferred == ("palm_site", "approach_axis", "fingertip_sites",
+                                                              "contact_sites")
+    palm = site_poses(hand, np.zeros(hand.nj), [PALM_SITE])
+    np.testing.assert_allclose(palm.position[0], [0, 0, 0.01], atol=1e-9)
+    np.testing.assert_allclose(palm.rotation[0] @ hand.approach_axis, [0, 0, 1], atol=1e-9)
+    assert hand.fingertip_sites == (FINGERTIP_PREFIX + "left", FINGERTIP_PREFIX + "right")
+    tips = site_poses(hand, np.zeros(hand.nj), hand.fingertip_sites).position
+    direction = np.array([1.0, 0.0, 0.5]) / np.linalg.norm([1.0, 0.0, 0.5])
+    expected_left = np.array([-0.03, 0, 0.01]) + [0, 0, 0.05] + 0.008 * direction
+    np.testing.assert_allclose(tips[0], expected_left, atol=1.5e-3)
+    np.testing.assert_allclose(tips[1], expected_left * [-1, 1, 1], atol=1.5e-3)  # mirrored about x = 0
+    assert set(hand.contact_sites) == {*hand.fingertip_sites, PALM_SITE, "palm_centre", "left_tip", "right_tip"}
+    # a sidecar that names the frames keeps them, and nothing is inferred
+    (tmp_path / "gripper.toml").write_text('palm_site = "palm_centre"\nfingertip_sites = ["left_tip", "right_tip"]\n')
+    named = load_robot(str(path))
+    assert named.palm_site == "palm_centre" and named.inferred == () and named.fingertip_sites == ("left_tip",
+                                                                                                    "right_tip")
 
 
 SIDECAR_ERRORS = [
@@ -162,16 +183,46 @@ def test_unknown_name_lists_the_builtins_and_bad_files_fail_clearly(tmp_path):
     )
     with pytest.raises(ModelError, match="only hinge and slide joints"):
         load_robot(ball)
-    # a tendon actuator (Shadow's J1 + J2) is refused, not read as a joint actuator of the tendon's index
+    # a site actuator is refused, not read as a joint actuator of the site's index
+    site = tmp_path / "site.xml"
+    site.write_text(USER_HAND.replace('<position joint="left_j" kp="5"/>',
+                                      '<general name="push" site="left_tip" gear="1 0 0 0 0 0"/>'))
+    with pytest.raises(ModelError, match="actuator push has a site transmission; only joint and fixed-tendon"):
+        load_robot(site)
+    # a closed chain held by a connect equality is refused: the kinematic model has no loops
+    loop = tmp_path / "loop.xml"
+    loop.write_text(USER_HAND.replace('<equality>', '<equality><connect body1="left" body2="right" anchor="0 0 .05"/>'))
+    with pytest.raises(ModelError, match="is a connect constraint on the robot \\(a closed-chain linkage\\)"):
+        load_robot(loop)
+
+
+def test_a_fixed_tendon_actuator_is_one_coordinate_split_by_its_coefficients(tmp_path):
+    """Shadow's J1 + J2: a position actuator on a fixed tendon ``2 left + 1 right`` drives one coordinate, the
+    tendon's first joint; the other follows as ``right = (1 / 2) left`` (the least-norm split of the tendon's
+    length), and the servo's target for a coordinate value ``a`` is the tendon length ``2 a + a / 2``, which
+    MuJoCo's own tendon length agrees with."""
+    import mujoco
+
+    from synergrasp.objects import get_object
+    from synergrasp.sim.scene import physics_scene
+
     tendon = tmp_path / "tendon.xml"
     tendon.write_text(
         USER_HAND.replace('<equality><joint joint1="right_j" joint2="left_j"/></equality>',
-                          '<tendon><fixed name="both"><joint joint="left_j" coef="1"/><joint joint="right_j" '
+                          '<tendon><fixed name="both"><joint joint="left_j" coef="2"/><joint joint="right_j" '
                           'coef="1"/></fixed></tendon>')
         .replace('<position joint="left_j" kp="5"/>', '<position name="close" tendon="both" kp="5"/>')
     )
-    with pytest.raises(ModelError, match="actuator close has a tendon transmission; only joint actuators"):
-        load_robot(tendon)
+    hand = load_robot(tendon)
+    assert hand.actuated_names == ("left_j",) and hand.actuator_names == ("close",)
+    np.testing.assert_allclose(hand.coupling[:, 0], [1.0, 0.5])
+    np.testing.assert_allclose(hand.actuator_controls(np.array([0.4])), [2.5 * 0.4])
+    scene = physics_scene(hand, get_object("sphere:diameter=0.05"))
+    data = mujoco.MjData(scene.model)
+    scene.set_joints(data, hand.joints_from_actuated(np.array([0.4])))
+    mujoco.mj_forward(scene.model, data)
+    scene.set_servo_targets(data, np.array([0.4]))
+    assert data.ctrl[scene.actuators[0]] == pytest.approx(data.ten_length[0], abs=1e-12)
 
 
 SITES_SIDECAR = '''palm_site = "palm_frame"

@@ -17,7 +17,9 @@ at the witness point held fixed to the geom, so its Jacobian is a point Jacobian
   tolerance, so it touches without pressing);
 * non-penetration, per geom: ``w_p max(0, m - sd)``;
 * net wrench (6 rows): ``w_f sum n_g`` and ``w_f sum (x_g - c) x n_g / L`` over the contacting geoms' inward unit
-  normals ``n_g``: zero when unit normal forces are in equilibrium, the squeeze of a force-closure grasp.
+  normals ``n_g``: zero when unit normal forces are in equilibrium, the squeeze of a force-closure grasp;
+* self-collision, per pair of links that may collide (:mod:`synergrasp.grasp.self_collision`; none for the
+  built-in hands): ``w_p max(0, m - d)`` of their closest contact's signed distance ``d`` (MuJoCo's collision).
 
 Joint limits are the box constraint of the projection. The Jacobians are analytic (kinematic point and axis
 Jacobians of :mod:`synergrasp.robots.kinematics`, chained with the signed distance gradient); the normals' variation
@@ -39,6 +41,7 @@ from synergrasp.grasp.contacts import (
     hand_surface_points,
     points_in_object_frame,
 )
+from synergrasp.grasp.self_collision import SelfCollisionPairs, self_collision_pairs, self_contacts
 from synergrasp.robots.hand_closing import actuated_bounds
 from synergrasp.robots.kinematics import body_poses, point_jacobians
 from synergrasp.robots.model import RobotModel
@@ -137,7 +140,12 @@ class GraspProblem:
 
     @property
     def n_residuals(self) -> int:
-        return 2 * len(self.geoms) + WRENCH_DIM
+        return 2 * len(self.geoms) + WRENCH_DIM + len(self.self_pairs)
+
+    @cached_property
+    def self_pairs(self) -> SelfCollisionPairs:
+        """The hand's self-collision pairs (none for hands whose links never collide with each other)."""
+        return self_collision_pairs(self.hand)
 
     @cached_property
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -439,9 +447,30 @@ def linearize(
         np.cross(dlever, normal[..., None], axis=2) + np.cross(lever[..., None], dn, axis=2)
     ).sum(axis=1)
 
-    residual = np.concatenate([contact_r, penetration_r, force_r, torque_r], axis=1)
-    jacobian = np.concatenate([contact_J, penetration_J, force_J, torque_J], axis=1)
+    self_r, self_J = _self_collision_rows(problem, actuated, frames)
+    residual = np.concatenate([contact_r, penetration_r, force_r, torque_r, self_r], axis=1)
+    jacobian = np.concatenate([contact_J, penetration_J, force_J, torque_J, self_J], axis=1)
     return Linearization(residual=residual, jacobian=jacobian, witness=witness, penetration_sd=geom_sd)
+
+
+def _self_collision_rows(problem: GraspProblem, actuated: np.ndarray, frames: _Frames
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """The self-collision rows ``w_p max(0, m - d)`` (B, P) of the hand's self-collision pairs, d the signed
+    distance of each pair's closest contact, and their Jacobians (B, P, 6 + na): ``-w_p n . (J_2 - J_1)`` of the
+    contact point fixed to each body (the root pose does not move one link against another)."""
+    pairs = problem.self_pairs
+    batch = len(actuated)
+    if not len(pairs):
+        return np.zeros((batch, 0)), np.zeros((batch, 0, problem.n_variables))
+    w = problem.weights
+    contacts = self_contacts(problem.hand, problem.hand.joints_from_actuated(actuated))
+    violation = w.penetration_margin - contacts.distance
+    active = violation > 0
+    J1 = _point_jacobian_joints(frames, contacts.point, pairs.bodies[:, 0])
+    J2 = _point_jacobian_joints(frames, contacts.point, pairs.bodies[:, 1])
+    jacobian = np.zeros((batch, len(pairs), problem.n_variables))
+    jacobian[..., POSE_DOF:] = -w.penetration * active[..., None] * np.einsum("bpx,bpxa->bpa", contacts.normal, J2 - J1)
+    return w.penetration * np.where(active, violation, 0.0), jacobian
 
 
 def linearize_distances(

@@ -37,6 +37,7 @@ import numpy as np
 from synergrasp._validation import as_batch, check_int, check_positive
 from synergrasp.errors import InvalidParameterError, ModelError
 from synergrasp.grasp.quality import DEFAULT_CONE_EDGES, DEFAULT_FRICTION, ferrari_canny_batch
+from synergrasp.grasp.self_collision import self_penetration
 from synergrasp.robots.kinematics import body_poses, site_positions
 from synergrasp.robots.model import RobotModel
 from synergrasp.spatial import quat_to_matrix
@@ -107,7 +108,8 @@ class GraspEvaluation:
         feasible: (batch,) bool, all checks passed.
         contacts: (batch,) int, collision geoms (links) whose closest point is within the contact distance.
         site_contacts: (batch,) int, contact sites (``hand.contact_sites``) within the contact distance (secondary).
-        penetration: (batch,) [m] deepest penetration of the hand's collision geometry (>= 0).
+        penetration: (batch,) [m] deepest penetration of the hand's collision geometry into the object or into
+            itself (:func:`~synergrasp.grasp.self_collision.self_penetration`; >= 0).
         epsilon, volume: (batch,) Ferrari-Canny Q1 and Q2 of the contacts (0 without force closure).
         contact_mask: (batch, ngeom) bool, which of :func:`hand_collision_geoms` are contacts.
         contact_points: (batch, ngeom, 3) [m] each geom's witness point projected onto the surface, object frame.
@@ -267,6 +269,22 @@ def _mesh_points(m: mujoco.MjModel, geom: int) -> np.ndarray:
     return np.concatenate([vertices, vertices[faces].mean(axis=1)]) if face_count else vertices
 
 
+def _mount_frames(hand: RobotModel) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    """MuJoCo id -> pose in the root frame (position (3,) [m], rotation (3, 3)) of each body above the hand's root
+    body (the bodies the MJCF starts with above the palm), at qpos0, where the scenes hold them."""
+    m = hand.mj_model
+    root = int(hand.tree.mj_body[0])
+    data = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, data)
+    R_root = data.xmat[root].reshape(3, 3)
+    frames = {}
+    body = int(m.body_parentid[root])
+    while body > 0:
+        frames[body] = (R_root.T @ (data.xpos[body] - data.xpos[root]), R_root.T @ data.xmat[body].reshape(3, 3))
+        body = int(m.body_parentid[body])
+    return frames
+
+
 @lru_cache(maxsize=16)
 def hand_collision_geoms(hand: RobotModel) -> tuple[CollisionGeom, ...]:
     """The hand's collision geoms (every geom on a body of the hand with ``contype`` or ``conaffinity`` set).
@@ -275,23 +293,29 @@ def hand_collision_geoms(hand: RobotModel) -> tuple[CollisionGeom, ...]:
         ModelError: the hand has no collision geom.
     """
     m = hand.mj_model
-    tree_index = {name: i for i, name in enumerate(hand.tree.body_names)}
+    tree_index = {int(b): i for i, b in enumerate(hand.tree.mj_body)}
+    mount = _mount_frames(hand)
     geoms = []
     for g in range(m.ngeom):
-        body_name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])) or f"body{int(m.geom_bodyid[g])}"
-        if body_name not in tree_index or (m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0):
+        body = int(m.geom_bodyid[g])
+        if (body not in tree_index and body not in mount) or (m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0):
             continue
         kind = int(m.geom_type[g])
         if kind not in (_SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX, _MESH):
             continue  # planes, height fields, SDF plugins: not part of a hand
+        position = np.array(m.geom_pos[g], dtype=np.float64)
+        rotation = quat_to_matrix(m.geom_quat[g])
+        if body in mount:  # a body above the root (a wrist, a forearm): rigid with the root at qpos0
+            p_root_body, R_root_body = mount[body]
+            position, rotation = p_root_body + R_root_body @ position, R_root_body @ rotation
         geoms.append(
             CollisionGeom(
                 name=mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}",
-                body=tree_index[body_name],
+                body=tree_index.get(body, 0),
                 kind=kind,
                 size=np.array(m.geom_size[g], dtype=np.float64),
-                position=np.array(m.geom_pos[g], dtype=np.float64),
-                rotation=quat_to_matrix(m.geom_quat[g]),
+                position=position,
+                rotation=rotation,
                 vertices=_mesh_points(m, g) if kind == _MESH else None,
             )
         )
@@ -506,11 +530,15 @@ def grasp_penetration(
     joints: object,
     tolerances: Tolerances | None = None,
 ) -> np.ndarray:
-    """(batch,) [m] deepest penetration (>= 0) of the hand's collision geometry into the object: the
+    """(batch,) [m] deepest penetration (>= 0) of the hand's collision geometry into the object or into itself: the
     ``penetration`` of :func:`evaluate_grasps` (same arguments) without the contacts and the grasp quality."""
     h, R, q = _as_grasps(hand, position, rotation, joints)
-    clearance = _grasp_clearance(hand, obj, h, R, q, tolerances or Tolerances())
-    return np.maximum(-clearance.distance.min(axis=1), 0.0)
+    return _penetration(hand, _grasp_clearance(hand, obj, h, R, q, tolerances or Tolerances()), q)
+
+
+def _penetration(hand: RobotModel, clearance: GeomClearance, q: np.ndarray) -> np.ndarray:
+    """(batch,) [m] the deepest of the geoms' penetrations into the object and the hand's into itself (>= 0)."""
+    return np.maximum(np.maximum(-clearance.distance.min(axis=1), 0.0), self_penetration(hand, q))
 
 
 def evaluate_grasps(
@@ -538,7 +566,7 @@ def evaluate_grasps(
     h, R, q = _as_grasps(hand, position, rotation, joints)
     batch = len(h)
     clearance = _grasp_clearance(hand, obj, h, R, q, tolerances)
-    penetration = np.maximum(-clearance.distance.min(axis=1), 0.0)
+    penetration = _penetration(hand, clearance, q)
     sd, gradient = obj.signed_distance_and_gradient(clearance.witness)
     mask = clearance.distance <= tolerances.contact_distance
     norms = np.linalg.norm(gradient, axis=-1, keepdims=True)

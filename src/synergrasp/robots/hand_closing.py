@@ -20,6 +20,15 @@ GRASP_DEPTH = 0.05
 """[m] the grasp centre's distance in front of the palm, for :func:`geometric_closing_direction`."""
 
 
+MIN_CLOSING_GAIN = 1e-3
+"""[m] the least a coordinate's full travel must bring the fingertips nearer the grasp centre to close the hand."""
+
+CLOSING_FRACTION = 0.05
+"""... and the least as a fraction of the fingertips' mean distance to the grasp centre at the open hand: a finger
+spread swings the fingertips around the centre and brings them a few per cent of it nearer (3 % for the Shadow
+hand's little finger spread), a flexion 10 % and more (measured on the built-in, Shadow and Allegro hands)."""
+
+
 def open_hand(hand: RobotModel) -> np.ndarray:
     """(na,) [rad] the open hand: every actuated coordinate at 0, clipped into the coupled limits."""
     lower, upper = actuated_bounds(hand)
@@ -51,7 +60,8 @@ def geometric_closing_direction(hand: RobotModel) -> np.ndarray:
     """(na,) +1 / -1 / 0 per actuated coordinate: moving it that way brings the fingertips toward the grasp centre.
 
     The grasp centre is a point ``GRASP_DEPTH`` in front of the palm along the approach axis; a coordinate whose full
-    travel moves the fingertips' mean distance to it by less than a millimetre (a spread) gets 0.
+    travel brings the fingertips nearer to it by less than :data:`MIN_CLOSING_GAIN` or :data:`CLOSING_FRACTION`
+    of their mean distance to it (a spread) gets 0.
     """
     tips = hand.fingertip_sites or hand.contact_sites
     if not tips:
@@ -72,7 +82,8 @@ def geometric_closing_direction(hand: RobotModel) -> np.ndarray:
     tips_at = site_poses(hand, hand.joints_from_actuated(configurations), list(tips)).position  # (1 + 2 na, T, 3)
     distance = np.linalg.norm(tips_at - centre, axis=2).mean(axis=1)
     gains = (distance[0] - distance[1:]).reshape(hand.na, 2)  # how much nearer each bound brings the fingertips
-    return np.where(gains.max(axis=1) > 1e-3, np.where(gains[:, 0] > gains[:, 1], -1.0, 1.0), 0.0)
+    closes = gains.max(axis=1) > max(MIN_CLOSING_GAIN, CLOSING_FRACTION * distance[0])
+    return np.where(closes, np.where(gains[:, 0] > gains[:, 1], -1.0, 1.0), 0.0)
 
 
 @lru_cache(maxsize=32)

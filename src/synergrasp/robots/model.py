@@ -40,14 +40,14 @@ Sidecar keys (all optional for a user hand)::
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, field
-from functools import cached_property
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from synergrasp.errors import InvalidParameterError, ModelError, NotFoundError
+from synergrasp.robots.inference import PALM_SITE, body_descends_from, infer_root_body, inferred_sites
 from synergrasp.spatial import quat_to_matrix
 
 MODELS_DIR = Path(__file__).parent / "models"
@@ -186,6 +186,11 @@ class RobotModel:
     hand_prefix: str = ""
     closing_overrides: tuple[tuple[str, int], ...] = ()
     sidecar_sites: tuple[tuple[str, str, tuple[float, ...], tuple[float, ...]], ...] = ()
+    actuator_coordinates: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]  (compile_model)
+    actuator_gain: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]  (compile_model)
+    actuator_bias: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]  (compile_model)
+    mount_joints: tuple[str, ...] = ()
+    inferred: tuple[str, ...] = ()
 
     @property
     def nj(self) -> int:
@@ -212,14 +217,12 @@ class RobotModel:
         """(na,) upper limits of the actuated coordinates."""
         return self.joint_upper[self.actuated_joints]
 
-    @cached_property
-    def actuator_coordinates(self) -> np.ndarray:
-        """(nu,) int: the index into the actuated coordinates of the joint each actuator drives (actuator order)."""
-        m = self.mj_model
-        names = [m.joint(int(m.actuator_trnid[a, 0])).name for a in range(m.nu)]
-        coordinates = np.array([self.actuated_names.index(n) for n in names], dtype=np.int64)
-        coordinates.setflags(write=False)
-        return coordinates
+    def actuator_controls(self, actuated: np.ndarray) -> np.ndarray:
+        """The controls (batch, nu) of the robot's actuators (``actuator_names`` order) that put each at the length
+        of actuated coordinates (batch, na): a joint actuator's length is ``gear x joint``, a fixed tendon's
+        ``gear x sum(coef x joint)`` (a position servo's target is its length)."""
+        actuated = np.asarray(actuated, dtype=np.float64)
+        return self.actuator_gain * actuated[..., self.actuator_coordinates] + self.actuator_bias
 
     def actuator_coordinate(self, actuator: str) -> int:
         """The index into the actuated coordinates of the joint that actuator ``actuator`` (its name) drives."""
@@ -321,17 +324,77 @@ def _flatten_tree(m: mujoco.MjModel, root: int, joint_ids: list[int]) -> Kinemat
     )
 
 
-def body_descends_from(m: mujoco.MjModel, body: int, root: int) -> bool:
-    """Whether MuJoCo body ``body`` is ``root`` or lies below it in the kinematic tree."""
-    while body > 0:
-        if body == root:
-            return True
-        body = int(m.body_parentid[body])
-    return False
+Wraps = tuple[tuple[int, float], ...]
+"""An actuator's transmission as (MuJoCo joint id, weight) pairs: its length is ``sum(weight x qpos)`` (a joint
+actuator: one pair, the weight its gear; a fixed tendon: its joints, each weight ``gear x coef``)."""
 
 
-def _coupling(m: mujoco.MjModel, joint_ids: list[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Derive joints = C @ actuated + offset from the MJCF's active joint equality constraints."""
+def _transmissions(m: mujoco.MjModel, name: str, joint_ids: list[int], mount_ids: list[int]
+                   ) -> list[tuple[int, Wraps]]:
+    """(actuator id, wraps) of each actuator of the robot, in MJCF order. Actuators of the mount joints (on the root
+    body or above it) and of joints outside the robot are not the robot's; a transmission the kinematic model cannot
+    follow (a site, a slider-crank, a spatial tendon, a tendon mixing robot and mount joints) is a ModelError."""
+    robot, mount = set(joint_ids), set(mount_ids)
+    result = []
+    for a in range(m.nu):
+        trn, target = int(m.actuator_trntype[a]), int(m.actuator_trnid[a, 0])
+        gear = float(m.actuator_gear[a, 0])
+        label = f"{name}: actuator {_name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a)}"
+        if trn in (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT)):
+            wraps: Wraps = ((target, gear),)
+        elif trn == int(mujoco.mjtTrn.mjTRN_TENDON):
+            start, count = int(m.tendon_adr[target]), int(m.tendon_num[target])
+            if any(int(m.wrap_type[w]) != int(mujoco.mjtWrap.mjWRAP_JOINT) for w in range(start, start + count)):
+                raise ModelError(f"{label} drives spatial tendon {_name(m, mujoco.mjtObj.mjOBJ_TENDON, target)}; "
+                                 "only fixed tendons (of joints) are supported")
+            wraps = tuple((int(m.wrap_objid[w]), gear * float(m.wrap_prm[w])) for w in range(start, start + count))
+        else:
+            kind_name = mujoco.mjtTrn(trn).name.removeprefix("mjTRN_").lower()
+            raise ModelError(f"{label} has a {kind_name} transmission; only joint and fixed-tendon actuators are "
+                             "supported")
+        joints = {j for j, _ in wraps}
+        if joints <= mount or not joints & robot:
+            continue
+        if not joints <= robot:
+            raise ModelError(f"{label} drives joints of the robot and joints above its root body together")
+        result.append((a, wraps))
+    return result
+
+
+def _check_constraints(m: mujoco.MjModel, name: str, joint_ids: list[int]) -> None:
+    """Refuse what the kinematic model cannot follow: an active equality other than a joint coupling that acts on
+    the robot (a closed-chain linkage held by a connect or weld, a tendon equality), and a passive tendon of the
+    robot's joints with a length limit."""
+    robot = set(joint_ids)
+    bodies = {int(m.jnt_bodyid[j]) for j in joint_ids}
+    for e in range(m.neq):
+        if not m.eq_active0[e] or int(m.eq_type[e]) == int(mujoco.mjtEq.mjEQ_JOINT):
+            continue
+        kind = mujoco.mjtEq(int(m.eq_type[e])).name.removeprefix("mjEQ_").lower()
+        if kind in ("connect", "weld"):
+            objects = [int(m.eq_obj1id[e]), int(m.eq_obj2id[e])]
+            if int(m.eq_objtype[e]) == int(mujoco.mjtObj.mjOBJ_SITE):
+                objects = [int(m.site_bodyid[s]) for s in objects if s >= 0]
+            touches = any(any(body_descends_from(m, b, j_body) for j_body in bodies) for b in objects if b > 0)
+        else:
+            touches = True
+        if touches:
+            raise ModelError(f"{name}: equality {_name(m, mujoco.mjtObj.mjOBJ_EQUALITY, e)} is a {kind} constraint "
+                             "on the robot (a closed-chain linkage); only joint couplings are supported")
+    driven = {int(m.actuator_trnid[a, 0]) for a in range(m.nu) if int(m.actuator_trntype[a]) == int(mujoco.mjtTrn.mjTRN_TENDON)}
+    for t in range(m.ntendon):
+        joints = {int(m.wrap_objid[w]) for w in range(int(m.tendon_adr[t]), int(m.tendon_adr[t] + m.tendon_num[t]))
+                  if int(m.wrap_type[w]) == int(mujoco.mjtWrap.mjWRAP_JOINT)}
+        if t not in driven and m.tendon_limited[t] and joints & robot:
+            raise ModelError(f"{name}: tendon {_name(m, mujoco.mjtObj.mjOBJ_TENDON, t)} limits the robot's joints "
+                             "without an actuator; passive tendon limits are not supported")
+
+
+def _coupling(m: mujoco.MjModel, joint_ids: list[int], tendons: list[Wraps]
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Derive joints = C @ actuated + offset from the MJCF's active joint equality constraints and its actuated
+    fixed tendons. A tendon of joints ``q_i`` with weights ``w_i`` is one coordinate, its first joint: the others
+    follow it as ``q_i = (w_i / w_1) q_1``, the split of the tendon's length ``sum(w_i q_i)`` of least norm."""
     index = {j: i for i, j in enumerate(joint_ids)}
     leader: dict[int, tuple[int, float, float]] = {}  # follower -> (leader, c0, c1)
     for e in range(m.neq):
@@ -349,6 +412,13 @@ def _coupling(m: mujoco.MjModel, joint_ids: list[int]) -> tuple[np.ndarray, np.n
         if follower in leader:
             raise ModelError(f"joint {_name(m, mujoco.mjtObj.mjOBJ_JOINT, follower)} follows more than one joint")
         leader[follower] = (lead, float(c[0]), float(c[1]))
+    for wraps in tendons:
+        (lead, w_lead), *others = wraps
+        for follower, w in others:
+            if follower in leader or w_lead == 0:
+                raise ModelError(f"joint {_name(m, mujoco.mjtObj.mjOBJ_JOINT, follower)} follows more than one joint "
+                                 "(a tendon and another coupling)")
+            leader[follower] = (lead, 0.0, w / w_lead)
 
     def resolve(j: int, depth: int = 0) -> tuple[int, float, float]:
         if j not in leader:
@@ -368,6 +438,28 @@ def _coupling(m: mujoco.MjModel, joint_ids: list[int]) -> tuple[np.ndarray, np.n
         C[index[j], column[root]] = c1
         offset[index[j]] = c0
     return np.array([index[j] for j in actuated], dtype=np.int64), C, offset
+
+
+def _actuator_maps(transmissions: list[tuple[int, Wraps]], joint_ids: list[int], actuated: np.ndarray,
+                   C: np.ndarray, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per actuator: the actuated coordinate it drives, and the gain and bias of its length in that coordinate
+    (length = gain x coordinate + bias), (nu,) each, read-only."""
+    index = {j: i for i, j in enumerate(joint_ids)}
+    coordinates, gains, biases = [], [], []
+    for a, wraps in transmissions:
+        rows = [index[j] for j, _ in wraps]
+        weights = np.array([w for _, w in wraps])
+        columns = np.flatnonzero(np.any(np.abs(C[rows]) > 0, axis=0))
+        if columns.size != 1:
+            raise ModelError(f"actuator {a} drives joints of more than one actuated coordinate")
+        k = int(columns[0])
+        coordinates.append(k)
+        gains.append(float(weights @ C[rows, k]))
+        biases.append(float(weights @ offset[rows]))
+    arrays = (np.array(coordinates, dtype=np.int64), np.array(gains), np.array(biases))
+    for array in arrays:
+        array.setflags(write=False)
+    return arrays
 
 
 def _load_sidecar(path: Path | None) -> dict:
@@ -414,21 +506,31 @@ def compile_model(
     m = mj_model
     if m.nbody < 2:
         raise ModelError(f"{name}: the MJCF has no body under <worldbody>")
-    top_level = [b for b in range(1, m.nbody) if m.body_parentid[b] == 0]
+    kind = meta.get("kind", "hand")
+    if kind not in KINDS:
+        raise ModelError(f"{name}: sidecar kind must be one of {', '.join(KINDS)}; got {kind!r}")
+    top = next(b for b in range(1, m.nbody) if m.body_parentid[b] == 0)
     root_name = meta.get("root_body")
+    inferred = []
     if root_name is None:
-        root = top_level[0]
+        root = infer_root_body(m, top) if kind == "hand" else top
+        if root != top:
+            inferred.append("root_body")
     else:
         root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, root_name)
         if root < 0:
             raise NotFoundError("body", root_name, [_name(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(1, m.nbody)])
-    joint_ids = []
+    joint_ids, mount_ids = [], []
     for j in range(m.njnt):
-        if not body_descends_from(m, int(m.jnt_bodyid[j]), root):
-            continue
+        body = int(m.jnt_bodyid[j])
         jtype = int(m.jnt_type[j])
-        if jtype == int(mujoco.mjtJoint.mjJNT_FREE) and m.jnt_bodyid[j] == root:
-            continue  # a free joint on the root body is the floating base: the grasp pose replaces it
+        if jtype == int(mujoco.mjtJoint.mjJNT_FREE) and body_descends_from(m, root, body):
+            continue  # a free joint on the root body or above it is the floating base: the grasp pose replaces it
+        if body_descends_from(m, root, body) and (kind == "hand" or body != root):
+            mount_ids.append(j)  # a hand's joint on its root body or above it (a wrist): held in the scenes
+            continue
+        if not body_descends_from(m, body, root):
+            continue
         if jtype not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
             raise ModelError(
                 f"{name}: joint {_name(m, mujoco.mjtObj.mjOBJ_JOINT, j)} is a {mujoco.mjtJoint(jtype).name} joint; "
@@ -437,21 +539,13 @@ def compile_model(
         joint_ids.append(j)
     if not joint_ids:
         raise ModelError(f"{name}: the robot has no hinge or slide joint")
-    joint_transmissions = (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT))
-    for a in range(m.nu):  # the kinematic model maps each actuator to the joint it drives: refuse what it cannot
-        if int(m.actuator_trntype[a]) not in joint_transmissions:
-            kind_name = mujoco.mjtTrn(int(m.actuator_trntype[a])).name.removeprefix("mjTRN_").lower()
-            raise ModelError(
-                f"{name}: actuator {_name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a)} has a {kind_name} transmission; "
-                "only joint actuators are supported (tendon actuators are not yet)")
     lower = np.array([m.jnt_range[j, 0] if m.jnt_limited[j] else -np.inf for j in joint_ids])
     upper = np.array([m.jnt_range[j, 1] if m.jnt_limited[j] else np.inf for j in joint_ids])
-    actuated, C, offset = _coupling(m, joint_ids)
+    transmissions = _transmissions(m, name, joint_ids, mount_ids)
+    _check_constraints(m, name, joint_ids)
+    actuated, C, offset = _coupling(m, joint_ids, [wraps for _, wraps in transmissions if len(wraps) > 1])
     tree = _flatten_tree(m, root, joint_ids)
-
-    kind = meta.get("kind", "hand")
-    if kind not in KINDS:
-        raise ModelError(f"{name}: sidecar kind must be one of {', '.join(KINDS)}; got {kind!r}")
+    actuator_coordinates, actuator_gain, actuator_bias = _actuator_maps(transmissions, joint_ids, actuated, C, offset)
 
     def site(key: str) -> str | None:
         value = meta.get(key)
@@ -526,7 +620,7 @@ def compile_model(
         actuated_joints=actuated,
         coupling=_readonly(C),
         coupling_offset=_readonly(offset),
-        actuator_names=tuple(_name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in range(m.nu)),
+        actuator_names=tuple(_name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a, _ in transmissions),
         palm_site=site("palm_site"),
         approach_axis=approach,
         fingertip_sites=fingertips,
@@ -545,6 +639,11 @@ def compile_model(
         hand_prefix=hand_prefix,
         closing_overrides=tuple((str(a), int(v)) for a, v in closing.items()),
         sidecar_sites=parse_sidecar_sites(meta, name),
+        actuator_coordinates=actuator_coordinates,
+        actuator_gain=actuator_gain,
+        actuator_bias=actuator_bias,
+        mount_joints=tuple(_name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in mount_ids),
+        inferred=tuple(inferred),
     )
 
 
@@ -616,21 +715,54 @@ def _names_of(meta: dict, key: str, m: mujoco.MjModel, kind: mujoco.mjtObj, labe
     return names
 
 
-def _load_file(path: Path, meta: dict, name: str) -> RobotModel:
-    """The robot of MJCF file ``path`` with sidecar data ``meta``: the file compiled with the sidecar's sites added
-    (through ``MjSpec`` when it has any), then :func:`compile_model`."""
+def _compile_file(path: Path, meta: dict, name: str) -> mujoco.MjModel:
+    """MJCF file ``path`` compiled with the sidecar's sites added (through ``MjSpec`` when it has any)."""
     sites = parse_sidecar_sites(meta, name)
     try:
         if sites:
             spec = mujoco.MjSpec.from_file(str(path))
             add_sidecar_sites(spec, sites, name)
-            m = spec.compile()
-        else:
-            m = mujoco.MjModel.from_xml_path(str(path))
+            return spec.compile()
+        return mujoco.MjModel.from_xml_path(str(path))
     except ValueError as error:
         message = " ".join(str(error).split())
         raise ModelError(f"MJCF {path} does not compile: {message}") from None
-    return compile_model(m, name=name, mjcf_path=path.resolve(), sidecar=meta)
+
+
+def _load_file(path: Path, meta: dict, name: str) -> RobotModel:
+    """The robot of MJCF file ``path`` with sidecar data ``meta``: :func:`compile_model` of the compiled file.
+
+    For a hand whose sidecar names no palm frame (``palm_site`` or ``approach_axis``) or no fingertips
+    (``fingertip_sites`` or ``contact_sites``), those are inferred (:mod:`synergrasp.robots.inference`) and added
+    as sidecar sites, and the contact sites are the fingertips, the palm and the MJCF's own sites; the model's
+    ``inferred`` lists what was."""
+    model = compile_model(_compile_file(path, meta, name), name=name, mjcf_path=path.resolve(), sidecar=meta)
+    if model.kind != "hand":
+        return model
+    palm = "palm_site" not in meta and "approach_axis" not in meta
+    tips = "fingertip_sites" not in meta and "contact_sites" not in meta
+    m, root, joint_ids = model.mj_model, int(model.tree.mj_body[0]), [int(j) for j in model.tree.mj_joint]
+    try:
+        palm_entries = inferred_sites(m, root, joint_ids, palm=True, fingertips=False) if palm else []
+    except ValueError:
+        palm_entries, palm = [], False
+    tip_entries = inferred_sites(m, root, joint_ids, palm=False, fingertips=True) if tips else []
+    tips = bool(tip_entries)
+    if not (palm or tips):
+        return model
+    meta = {**meta, "sites": {**meta.get("sites", {}), **{
+        site: {"body": body, "pos": list(pos), "quat": list(quat)} for site, body, pos, quat in palm_entries + tip_entries}}}
+    inferred = list(model.inferred)
+    if palm:
+        meta.update(palm_site=PALM_SITE, approach_axis=[0.0, 0.0, 1.0])
+        inferred += ["palm_site", "approach_axis"]
+    if tips:
+        meta["fingertip_sites"] = [site for site, *_ in tip_entries]
+        own = [site for site in model.tree.site_names if site not in meta["sites"]]
+        meta["contact_sites"] = meta["fingertip_sites"] + [PALM_SITE] * palm + own
+        inferred += ["fingertip_sites", "contact_sites"]
+    model = compile_model(_compile_file(path, meta, name), name=name, mjcf_path=path.resolve(), sidecar=meta)
+    return replace(model, inferred=tuple(dict.fromkeys(inferred)))
 
 
 def builtin_robot_names() -> tuple[str, ...]:

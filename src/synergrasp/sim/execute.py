@@ -126,7 +126,7 @@ def execute_grasp(
     held = options.hold_object and scene.hold >= 0
     if held:
         data.eq_active[scene.hold] = 1
-    data.ctrl[scene.actuators] = opened
+    scene.set_servo_targets(data, opened)
     mujoco.mj_forward(model, data)
 
     def move(fraction: float) -> None:
@@ -142,7 +142,7 @@ def execute_grasp(
 
         def clutch(fraction: float) -> None:
             ramp = min(1.0, fraction / options.ramp_fraction)
-            data.ctrl[scene.actuators] = opened + ramp * (target - opened)
+            scene.set_servo_targets(data, opened + ramp * (target - opened))
             touching = set(model.geom_bodyid[data.contact.geom[:data.ncon]].ravel().tolist())
             for k, switch in enumerate(scene.switches):
                 if switched[k]:

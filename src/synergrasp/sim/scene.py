@@ -11,6 +11,7 @@ other), object geoms contype 1 / conaffinity 1, so hands collide with objects on
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import mujoco
 import numpy as np
@@ -62,12 +63,54 @@ class Scene:
 
 
 def hand_spec(hand: RobotModel) -> mujoco.MjSpec:
-    """A fresh, editable ``MjSpec`` of the hand's MJCF file, with the sites its sidecar adds."""
+    """A fresh, editable ``MjSpec`` of the hand's MJCF file, with the sites its sidecar adds, every joint, actuator
+    and body named as the hand model names them (MuJoCo's unnamed ones as ``joint3``, ...), and the mount held: the
+    joints on the root body or above it (a wrist) and their actuators removed, so the bodies above the root are
+    rigid with it at the MJCF's rest pose (qpos0), as the kinematic model has them."""
     if hand.mjcf_path is None:
         raise ModelError(f"{hand.name}: a scene needs a robot loaded from an MJCF file")
     spec = mujoco.MjSpec.from_file(str(hand.mjcf_path))
+    for kind, elements in (("body", spec.bodies), ("joint", spec.joints), ("actuator", spec.actuators)):
+        for index, element in enumerate(elements):
+            if not element.name and not (kind == "body" and index == 0):
+                element.name = f"{kind}{index}"
     add_sidecar_sites(spec, hand.sidecar_sites, hand.name)
+    for joint in hand.mount_joints:
+        for actuator in [a for a in spec.actuators if a.target == joint]:
+            spec.delete(actuator)
+        for equality in [e for e in spec.equalities if joint in (e.name1, e.name2)]:
+            spec.delete(equality)
+        spec.delete(spec.joint(joint))
     return spec
+
+
+@lru_cache(maxsize=32)
+def _mount(hand: RobotModel) -> tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The hand's top body (the child of the world its root hangs from), its pose in the root frame
+    ``T_root_top`` (position (3,) [m], rotation (3, 3)), and the root's world pose in the MJCF at qpos0."""
+    m = hand.mj_model
+    root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, hand.root_body)
+    top = root
+    while int(m.body_parentid[top]) != 0:
+        top = int(m.body_parentid[top])
+    data = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, data)
+    R_root = data.xmat[root].reshape(3, 3).copy()
+    p_root = data.xpos[root].copy()
+    R_top = data.xmat[top].reshape(3, 3)
+    return (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, top) or f"body{top}", R_root.T @ (data.xpos[top] - p_root),
+            R_root.T @ R_top, p_root, R_root)
+
+
+def mount_pose(hand: RobotModel, position: np.ndarray | None, rotation: np.ndarray | None
+               ) -> tuple[str, np.ndarray, np.ndarray]:
+    """The hand's top body (a child of the world) and its pose ``T_world_top`` (position (3,) [m], rotation (3, 3))
+    that puts the root body at ``T_world_root`` = (``position``, ``rotation``); a None keeps the root's MJCF
+    position or orientation. The top body is the root body itself unless the MJCF starts above the palm."""
+    top, p_root_top, R_root_top, p_default, R_default = _mount(hand)
+    p = p_default if position is None else np.asarray(position, dtype=np.float64)
+    R = R_default if rotation is None else np.asarray(rotation, dtype=np.float64)
+    return top, p + R @ p_root_top, R @ R_root_top
 
 
 def add_object(
@@ -157,11 +200,10 @@ def build_scene(
         studio: add a background and lights for rendering.
     """
     spec = hand_spec(hand)
-    root = spec.body(hand.root_body)
-    if base_position is not None:
-        root.pos = np.asarray(base_position, dtype=np.float64)
-    if base_rotation is not None:
-        root.quat = matrix_to_quat(base_rotation)
+    if base_position is not None or base_rotation is not None:
+        top, position, rotation = mount_pose(hand, base_position, base_rotation)
+        spec.body(top).pos = position
+        spec.body(top).quat = matrix_to_quat(rotation)
     if obj is not None:
         add_object(spec, obj.mujoco_geoms())
     if studio:
@@ -178,8 +220,8 @@ def _scene(model: mujoco.MjModel, hand: RobotModel) -> Scene:
     object_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
     geom_body = model.geom_bodyid
     object_geoms = np.flatnonzero(geom_body == object_body) if object_body >= 0 else np.zeros(0, dtype=np.int64)
-    root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, hand.root_body)
-    hand_bodies = {b for b in range(model.nbody) if body_descends_from(model, b, root)}
+    top = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, _mount(hand)[0])
+    hand_bodies = {b for b in range(model.nbody) if body_descends_from(model, b, top)}
     hand_geoms = np.array([g for g in range(model.ngeom) if int(geom_body[g]) in hand_bodies], dtype=np.int64)
     return Scene(
         model=model,
@@ -239,9 +281,12 @@ class PhysicsScene:
         qpos_address: (nj,) ``qpos`` index of each hand joint (``hand.joint_names`` order).
         dof_address: (nj,) ``qvel`` index of each hand joint.
         actuators: (na,) id of the actuator driving each actuated coordinate (``hand.actuated_names`` order, which
-            need not be the MJCF's actuator order: ``data.ctrl[actuators] = actuated`` sets every servo target).
+            need not be the MJCF's actuator order); :meth:`set_servo_targets` sets them.
+        servo_gain, servo_bias: (na,) each of those actuators' length as ``gain x coordinate + bias`` (1 and 0 for
+            a joint servo; 2 and 0 for a tendon of two joints that the kinematic model splits evenly).
         root_body: id of the hand's root body.
-        root_qpos: ``qpos`` index of the root body's free joint (7 numbers: position [m], quaternion).
+        root_qpos: ``qpos`` index of the free joint of the hand's top body (the root body, or the body of the MJCF
+            the root hangs from; 7 numbers: position [m], quaternion).
         mocap: mocap index (row of ``data.mocap_pos``) of :data:`MOCAP_BODY`.
         weld: id of the :data:`BASE_WELD` equality.
         hold: id of the :data:`OBJECT_HOLD` equality (inactive at reset), or -1 for a fixed object.
@@ -261,6 +306,8 @@ class PhysicsScene:
     qpos_address: np.ndarray
     dof_address: np.ndarray
     actuators: np.ndarray
+    servo_gain: np.ndarray
+    servo_bias: np.ndarray
     root_body: int
     root_qpos: int
     mocap: int
@@ -282,11 +329,15 @@ class PhysicsScene:
 
     def set_base(self, data: mujoco.MjData, position: np.ndarray, rotation: np.ndarray) -> None:
         """Put the hand's root body and its mocap target at ``T_world_root``: position (3,) [m], rotation (3, 3)."""
-        quat = matrix_to_quat(rotation)
         data.mocap_pos[self.mocap] = position
-        data.mocap_quat[self.mocap] = quat
-        data.qpos[self.root_qpos:self.root_qpos + 3] = position
-        data.qpos[self.root_qpos + 3:self.root_qpos + 7] = quat
+        data.mocap_quat[self.mocap] = matrix_to_quat(rotation)
+        _, top_position, top_rotation = mount_pose(self.hand, position, rotation)
+        data.qpos[self.root_qpos:self.root_qpos + 3] = top_position
+        data.qpos[self.root_qpos + 3:self.root_qpos + 7] = matrix_to_quat(top_rotation)
+
+    def set_servo_targets(self, data: mujoco.MjData, actuated: np.ndarray) -> None:
+        """Set the servo of each actuated coordinate to hold it at ``actuated`` (na,) [rad or m]."""
+        data.ctrl[self.actuators] = self.servo_gain * actuated + self.servo_bias
 
     def lock_joints(self, data: mujoco.MjData) -> None:
         """Hold every hand joint at its current value (activate the lock equalities; they act from the next step)."""
@@ -403,11 +454,9 @@ def physics_scene(
         spec = hand_spec(hand)
         set_grasp_physics(spec, timestep=timestep, gravity=0.0)
         spec.option.noslip_iterations = noslip_iterations
-        root = spec.body(hand.root_body)
-        if root.parent.name != spec.worldbody.name:
-            raise ModelError(f"{hand.name}: the root body {hand.root_body!r} must be a child of the world body")
-        root.add_freejoint(name=f"{hand.root_body}_free")
-        for body in (root, *root.find_all(mujoco.mjtObj.mjOBJ_BODY)):
+        top = spec.body(_mount(hand)[0])
+        top.add_freejoint(name=f"{top.name}_free")
+        for body in (top, *top.find_all(mujoco.mjtObj.mjOBJ_BODY)):
             body.gravcomp = 1.0
         spec.worldbody.add_body(name=MOCAP_BODY, mocap=True)
         spec.add_equality(type=mujoco.mjtEq.mjEQ_WELD, name=BASE_WELD, name1=MOCAP_BODY, name2=hand.root_body,
@@ -442,16 +491,19 @@ def physics_scene(
     return _physics_scene(model, hand, switch_sources, friction)
 
 
-def _coordinate_actuators(model: mujoco.MjModel, hand: RobotModel) -> np.ndarray:
-    """(na,) id of the joint actuator on each actuated joint of ``hand``."""
-    drivers = {}
-    for a in range(model.nu):
-        if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT:
-            drivers.setdefault(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.actuator_trnid[a, 0]), a)
-    missing = [name for name in hand.actuated_names if name not in drivers]
+def _coordinate_actuators(model: mujoco.MjModel, hand: RobotModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per actuated coordinate of ``hand``: the id in ``model`` of the first actuator driving it, and the gain and
+    bias of that actuator's length in it, (na,) each (:meth:`RobotModel.actuator_controls`)."""
+    first: dict[int, int] = {}
+    for index, k in enumerate(hand.actuator_coordinates):
+        first.setdefault(int(k), index)
+    missing = [hand.actuated_names[k] for k in range(hand.na) if k not in first]
     if missing:
-        raise ModelError(f"{hand.name}: actuated joints {missing} have no joint actuator (a physics scene needs one)")
-    return np.array([drivers[name] for name in hand.actuated_names], dtype=np.int64)
+        raise ModelError(f"{hand.name}: actuated joints {missing} have no actuator (a physics scene needs one)")
+    index = np.array([first[k] for k in range(hand.na)], dtype=np.int64)
+    ids = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, hand.actuator_names[i]) for i in index],
+                   dtype=np.int64)
+    return ids, hand.actuator_gain[index], hand.actuator_bias[index]
 
 
 def _physics_scene(model: mujoco.MjModel, hand: RobotModel, switch_sources: list[tuple[str, str, str, float]],
@@ -461,7 +513,8 @@ def _physics_scene(model: mujoco.MjModel, hand: RobotModel, switch_sources: list
     joint_ids = [ids(mujoco.mjtObj.mjOBJ_JOINT, name) for name in hand.joint_names]
     root_body = ids(mujoco.mjtObj.mjOBJ_BODY, hand.root_body)
     object_body = ids(mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
-    root_joint = int(model.body_jntadr[root_body])
+    root_joint = int(model.body_jntadr[ids(mujoco.mjtObj.mjOBJ_BODY, _mount(hand)[0])])
+    actuators, gain, bias = _coordinate_actuators(model, hand)
     object_joint = int(model.body_jntadr[object_body])
     weld = ids(mujoco.mjtObj.mjOBJ_EQUALITY, BASE_WELD)
     model.eq_data[weld, :10] = [0, 0, 0, 0, 0, 0, 1, 0, 0, 0]  # anchor and relpose: root pose = mocap pose
@@ -483,7 +536,9 @@ def _physics_scene(model: mujoco.MjModel, hand: RobotModel, switch_sources: list
         hand=hand,
         qpos_address=static.qpos_address,
         dof_address=np.array([model.jnt_dofadr[j] for j in joint_ids], dtype=np.int64),
-        actuators=_coordinate_actuators(model, hand),
+        actuators=actuators,
+        servo_gain=gain,
+        servo_bias=bias,
         root_body=root_body,
         root_qpos=int(model.jnt_qposadr[root_joint]),
         mocap=int(model.body_mocapid[ids(mujoco.mjtObj.mjOBJ_BODY, MOCAP_BODY)]),
