@@ -104,19 +104,14 @@ def _nearest_by_all_pairs(fine: np.ndarray, coarse: np.ndarray) -> tuple[np.ndar
     return nearest, gap[np.arange(len(fine)), nearest]
 
 
-def test_nearest_coarse_samples_in_blocks_and_for_a_mesh_geom_equal_all_pairs(monkeypatch):
-    """The fine-to-coarse sample search runs in bounded blocks, and for equal sets (a mesh geom's vertices) needs
-    no search; both give the all-pairs answer to the bit (first of equals included)."""
+def test_nearest_coarse_samples_in_blocks_equal_all_pairs(monkeypatch):
+    """The fine-to-coarse sample search of the primitives runs in bounded blocks and gives the all-pairs answer to
+    the bit (first of equals included). Mesh geoms use a KD-tree (tests/test_contacts_mesh.py)."""
     rng = np.random.default_rng(3)
     fine, coarse = rng.normal(size=(700, 3)), rng.normal(size=(90, 3))
     monkeypatch.setattr(contacts, "_PAIR_BLOCK", 1000)  # 11 rows per block
     for a, b in zip(contacts._nearest_samples(fine, coarse), _nearest_by_all_pairs(fine, coarse)):
         np.testing.assert_array_equal(a, b)
-    vertices = np.concatenate([coarse, coarse[:7]])[rng.permutation(97)]  # with duplicated vertices
-    for a, b in zip(contacts._nearest_samples(vertices, vertices), _nearest_by_all_pairs(vertices, vertices)):
+    points = np.concatenate([coarse, coarse[:7]])[rng.permutation(97)]  # with duplicated points
+    for a, b in zip(contacts._nearest_samples(points, points), _nearest_by_all_pairs(points, points)):
         np.testing.assert_array_equal(a, b)
-    # a 40,000-vertex mesh geom: all pairs would need 38 GB
-    big = rng.normal(size=(40_000, 3))
-    nearest, distance = contacts._nearest_samples(big, big.copy())
-    np.testing.assert_array_equal(nearest, np.arange(40_000))
-    assert not distance.any()

@@ -13,12 +13,16 @@ joint of the hand (batch, nj) [rad]. Three measurements decide whether it is *fe
   inward normals ``-grad sd``), about the object's centre of mass with the bounding radius as torque scale.
 
 Penetration is measured against the object's exact signed distance, for every MuJoCo primitive of the hand (sphere,
-capsule, cylinder, box, ellipsoid) and for mesh geoms (their vertices and face centroids). It is found in three steps:
+capsule, cylinder, box, ellipsoid) and for mesh geoms (their triangles, sampled as :mod:`synergrasp.grasp.mesh_geom`
+says; a mesh larger than its limits is refused). It is found in three steps:
 surface samples of every geom at a coarse spacing for every grasp; for the (grasp, geom) pairs the coarse samples
 cannot clear (``sd`` of the closest sample below the coarse covering radius, so that by the signed distance's
 1-Lipschitz property no other point of the geom can be inside), samples at ``Tolerances.sample_spacing``; then a
 projected ascent of the depth ``-sd`` over the solid geom from the deepest fine sample. The sampled value is a lower
 bound of the true depth, short of it by at most the covering radius before the ascent; the ascent closes that gap.
+The argument needs every surface point of a geom within :func:`_covering_radius` of one of its samples at that
+spacing: the primitives' grids and Fibonacci caps are built so, the mesh samples are proven so (their module
+docstring) and both are tested.
 
 All tolerances live in one frozen dataclass, :class:`Tolerances`, whose :meth:`Tolerances.attrs` go into the grasp
 file's attributes.
@@ -36,6 +40,7 @@ import numpy as np
 
 from synergrasp._validation import as_batch, check_int, check_positive
 from synergrasp.errors import InvalidParameterError, ModelError
+from synergrasp.grasp.mesh_geom import MeshGeometry, check_mesh_size
 from synergrasp.grasp.quality import DEFAULT_CONE_EDGES, DEFAULT_FRICTION, ferrari_canny_batch
 from synergrasp.robots.kinematics import body_poses, site_positions
 from synergrasp.robots.model import RobotModel
@@ -149,7 +154,7 @@ class CollisionGeom:
         size: (3,) MuJoCo size [m].
         position: (3,) [m] geom origin in the body frame.
         rotation: (3, 3) geom orientation in the body frame.
-        vertices: (V, 3) [m] mesh vertices in the geom frame (mesh geoms), else None.
+        mesh: the triangle mesh in the geom frame (mesh geoms), else None.
     """
 
     name: str
@@ -158,18 +163,25 @@ class CollisionGeom:
     size: np.ndarray
     position: np.ndarray
     rotation: np.ndarray
-    vertices: np.ndarray | None = None
+    mesh: MeshGeometry | None = None
 
     def surface_samples(self, spacing: float) -> np.ndarray:
-        """(n, 3) [m] points on the geom's surface, at most about ``spacing`` apart, in the body frame."""
-        local = _surface_samples_local(self.kind, self.size, spacing, self.vertices)
+        """(n, 3) [m] points on the geom's surface, at most about ``spacing`` apart, in the body frame: every surface
+        point lies within :func:`_covering_radius` (``spacing``) of one of them."""
+        if self.mesh is not None:
+            local = self.mesh.surface_samples(_covering_radius(spacing))
+        else:
+            local = _surface_samples_local(self.kind, self.size, spacing)
         return local @ self.rotation.T + self.position
 
     def project_local(self, points: np.ndarray) -> np.ndarray:
         """The closest points (..., 3) of the solid geom to ``points`` (..., 3), both in the geom frame [m].
 
-        Exact for every primitive but the ellipsoid (radial projection); mesh geoms return the points unchanged.
+        Exact for every primitive but the ellipsoid (radial projection); for a mesh geom see
+        :meth:`MeshGeometry.project` (the closest point of its surface if the mesh has holes).
         """
+        if self.mesh is not None:
+            return self.mesh.project(points)
         return _project_local(self.kind, self.size, points)
 
 
@@ -199,7 +211,7 @@ def _disc(radius: float, z: float, spacing: float) -> np.ndarray:
     return np.concatenate(points)
 
 
-def _surface_samples_local(kind: int, size: np.ndarray, spacing: float, vertices: np.ndarray | None) -> np.ndarray:
+def _surface_samples_local(kind: int, size: np.ndarray, spacing: float) -> np.ndarray:
     if kind == _SPHERE:
         n = max(12, int(math.ceil(4.0 * math.pi * size[0] ** 2 / spacing**2)))
         return size[0] * _fibonacci_sphere(n)
@@ -228,8 +240,6 @@ def _surface_samples_local(kind: int, size: np.ndarray, spacing: float, vertices
                 face[:, u], face[:, v], face[:, axis] = uu.ravel(), vv.ravel(), sign * size[axis]
                 faces.append(face)
         return np.concatenate(faces)
-    if kind == _MESH and vertices is not None:
-        return vertices
     raise ModelError(f"hand geom type {mujoco.mjtGeom(kind).name} is not supported for collision checks")
 
 
@@ -258,13 +268,25 @@ def _project_local(kind: int, size: np.ndarray, points: np.ndarray) -> np.ndarra
     return points
 
 
-def _mesh_points(m: mujoco.MjModel, geom: int) -> np.ndarray:
+def _mesh_geometry(m: mujoco.MjModel, geom: int, name: str) -> MeshGeometry:
+    """The triangles of mesh geom ``geom`` (geom frame), refused up front when larger than the limits."""
     mesh = int(m.geom_dataid[geom])
     start, count = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
-    vertices = np.array(m.mesh_vert[start : start + count], dtype=np.float64)
     face_start, face_count = int(m.mesh_faceadr[mesh]), int(m.mesh_facenum[mesh])
-    faces = np.array(m.mesh_face[face_start : face_start + face_count])
-    return np.concatenate([vertices, vertices[faces].mean(axis=1)]) if face_count else vertices
+    check_mesh_size(name, count, face_count)
+    if face_count == 0:
+        raise ModelError(f"mesh geom {name!r} has no faces; the collision checks need a triangle mesh")
+    vertices = np.array(m.mesh_vert[start : start + count], dtype=np.float64)
+    faces = np.array(m.mesh_face[face_start : face_start + face_count], dtype=np.int64)
+    return MeshGeometry(vertices=vertices, faces=faces)
+
+
+def _shared_mesh(meshes: dict[int, MeshGeometry], m: mujoco.MjModel, geom: int, name: str) -> MeshGeometry:
+    """The :class:`MeshGeometry` of mesh geom ``geom``, made once per MuJoCo mesh (kept in ``meshes``)."""
+    mesh = int(m.geom_dataid[geom])
+    if mesh not in meshes:
+        meshes[mesh] = _mesh_geometry(m, geom, name)
+    return meshes[mesh]
 
 
 @lru_cache(maxsize=16)
@@ -272,11 +294,14 @@ def hand_collision_geoms(hand: RobotModel) -> tuple[CollisionGeom, ...]:
     """The hand's collision geoms (every geom on a body of the hand with ``contype`` or ``conaffinity`` set).
 
     Raises:
-        ModelError: the hand has no collision geom.
+        ModelError: the hand has no collision geom, or a mesh geom has no faces or more than
+            :data:`~synergrasp.grasp.mesh_geom.MAX_MESH_FACES` faces or
+            :data:`~synergrasp.grasp.mesh_geom.MAX_MESH_VERTICES` vertices.
     """
     m = hand.mj_model
     tree_index = {name: i for i, name in enumerate(hand.tree.body_names)}
     geoms = []
+    meshes: dict[int, MeshGeometry] = {}  # one per MuJoCo mesh: geoms sharing a mesh share its samples
     for g in range(m.ngeom):
         body_name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])) or f"body{int(m.geom_bodyid[g])}"
         if body_name not in tree_index or (m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0):
@@ -284,15 +309,16 @@ def hand_collision_geoms(hand: RobotModel) -> tuple[CollisionGeom, ...]:
         kind = int(m.geom_type[g])
         if kind not in (_SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX, _MESH):
             continue  # planes, height fields, SDF plugins: not part of a hand
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}"
         geoms.append(
             CollisionGeom(
-                name=mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}",
+                name=name,
                 body=tree_index[body_name],
                 kind=kind,
                 size=np.array(m.geom_size[g], dtype=np.float64),
                 position=np.array(m.geom_pos[g], dtype=np.float64),
                 rotation=quat_to_matrix(m.geom_quat[g]),
-                vertices=_mesh_points(m, g) if kind == _MESH else None,
+                mesh=_shared_mesh(meshes, m, g, name) if kind == _MESH else None,
             )
         )
     if not geoms:
@@ -346,7 +372,8 @@ def _covering_radius(spacing: float) -> float:
     """Upper bound [m] on the distance of any geom surface point to its nearest sample at ``spacing``.
 
     Box faces and rings are sampled at steps of at most ``spacing`` in each direction (half-diagonal
-    ``spacing / sqrt(2)``); the Fibonacci caps have a somewhat larger spread, hence the margin.
+    ``spacing / sqrt(2)``); the Fibonacci caps have a somewhat larger spread, hence the margin. Mesh geoms are
+    sampled to this radius by construction (:meth:`MeshGeometry.surface_samples`).
     """
     return 0.8 * spacing
 
@@ -360,11 +387,7 @@ _PAIR_BLOCK = 2_000_000
 
 def _nearest_samples(fine: np.ndarray, coarse: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For each of ``fine`` (n, 3): the index of the nearest of ``coarse`` (m, 3) (the first of equals) and its
-    distance [m]. The same sets (a mesh geom samples its vertices and face centres at any spacing) need no search:
-    each point's nearest is its first copy, at distance 0."""
-    if fine.shape == coarse.shape and np.array_equal(fine, coarse):
-        _, first, copy = np.unique(fine, axis=0, return_index=True, return_inverse=True)
-        return first[copy.ravel()], np.zeros(len(fine))
+    distance [m], by blocks of all pairs (the primitives' few samples)."""
     nearest, distance = np.empty(len(fine), dtype=np.int64), np.empty(len(fine))
     rows = max(1, _PAIR_BLOCK // max(1, len(coarse)))
     for start in range(0, len(fine), rows):
@@ -374,19 +397,23 @@ def _nearest_samples(fine: np.ndarray, coarse: np.ndarray) -> tuple[np.ndarray, 
     return nearest, distance
 
 
-@lru_cache(maxsize=32)
-def _fine_samples(hand: RobotModel, coarse_spacing: float, fine_spacing: float) -> tuple[tuple[np.ndarray, ...], ...]:
-    """Per geom: fine samples (n, 3) in the body frame, the coarse sample (column of the coarse set) nearest each,
-    and their distances (n,) [m]."""
-    geoms = hand_collision_geoms(hand)
+@lru_cache(maxsize=256)
+def _fine_samples(hand: RobotModel, geom: int, coarse_spacing: float, fine_spacing: float
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Fine samples (n, 3) of geom ``geom`` (index into :func:`hand_collision_geoms`) in the body frame, the coarse
+    sample (column of the coarse set) nearest each, and their distances (n,) [m]. Made when first needed: a geom
+    that never comes near an object (a forearm) is never sampled finely."""
+    collision_geom = hand_collision_geoms(hand)[geom]
     coarse = hand_surface_points(hand, coarse_spacing)
-    out = []
-    for g, geom in enumerate(geoms):
-        fine = geom.surface_samples(fine_spacing)
-        columns = np.flatnonzero(coarse.geom == g)
+    fine = collision_geom.surface_samples(fine_spacing)
+    columns = np.flatnonzero(coarse.geom == geom)
+    if collision_geom.mesh is not None:  # many samples: a KD-tree, no all-pairs array
+        from scipy.spatial import cKDTree  # loaded here: only mesh geoms need it, scipy.spatial is slow to import
+
+        distance, nearest = cKDTree(coarse.local[columns]).query(fine)
+    else:
         nearest, distance = _nearest_samples(fine, coarse.local[columns])
-        out.append((fine, columns[nearest], distance))
-    return tuple(out)
+    return fine, columns[nearest], distance
 
 
 @dataclass(frozen=True, eq=False)
@@ -429,7 +456,6 @@ def geom_clearance(
     coarse = hand_surface_points(hand, tolerances.coarse_spacing)
     points = points_in_object_frame(body_position, body_rotation, coarse.body, coarse.local)
     distance_all = obj.signed_distance(points)  # (B, n)
-    fine_sets = _fine_samples(hand, tolerances.coarse_spacing, tolerances.sample_spacing)
     near = tolerances.contact_distance + _covering_radius(tolerances.coarse_spacing)
     distance = np.empty((batch, len(geoms)))
     witness = np.empty((batch, len(geoms), 3))
@@ -442,7 +468,7 @@ def geom_clearance(
         trials = np.flatnonzero(distance[:, g] < near)
         if trials.size == 0:
             continue
-        fine, nearest, gap = fine_sets[g]
+        fine, nearest, gap = _fine_samples(hand, g, tolerances.coarse_spacing, tolerances.sample_spacing)
         # a fine sample can only beat the best coarse one if its nearest coarse sample is close enough to it
         candidate = distance_all[trials][:, nearest] - gap < distance[trials, g][:, None]
         t_index, f_index = np.nonzero(candidate)
