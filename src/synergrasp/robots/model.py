@@ -639,22 +639,27 @@ def builtin_robot_names() -> tuple[str, ...]:
 
 
 def load_robot(name_or_path: str | Path, *, sidecar: str | Path | None = None) -> RobotModel:
-    """Load a built-in robot by name, or a user's MJCF file by path.
+    """Load a built-in robot by name, a user's MJCF file by path, or a MuJoCo Menagerie model by hand spec.
 
     Args:
-        name_or_path: a built-in name (see :func:`builtin_robot_names`) or the path of an MJCF file.
+        name_or_path: a built-in name (see :func:`builtin_robot_names`), the path of an MJCF file, or
+            ``menagerie:NAME[/ENTRY]`` (:mod:`synergrasp.robots.menagerie`: the file the optional mujoco-menagerie
+            package has, or downloads, loaded as a user's MJCF path; the model's name stays the spec string).
         sidecar: optional TOML sidecar for a user MJCF (default: ``<file>.synergrasp.toml`` or ``<file>.toml``
             beside it, if present).
 
     Raises:
-        NotFoundError: an unknown built-in name (the message lists the built-ins).
-        ModelError: a missing file, an MJCF that does not compile, or an unusable sidecar.
+        NotFoundError: an unknown built-in name (the message lists the built-ins) or Menagerie model.
+        ModelError: a missing file, an MJCF that does not compile, or an unusable sidecar; for a Menagerie spec,
+            the package not installed or the model not downloadable.
     """
+    from synergrasp.robots.menagerie import is_menagerie_spec, menagerie_mjcf
+
     text = str(name_or_path)
     builtins = builtin_robot_names()
     if text in builtins:
         return _load_cached(text)
-    path = Path(text).expanduser()
+    path = menagerie_mjcf(text) if is_menagerie_spec(text) else Path(text).expanduser()
     looks_like_path = path.suffix.lower() in (".xml", ".mjcf") or "/" in text or path.exists()
     if not looks_like_path:
         raise NotFoundError("robot", text, builtins)
