@@ -159,7 +159,8 @@ OFFLINE = ("https://example.invalid/wonik_allegro-42564d556620bc0c.tar.xz: "
     (False, "menagerie:wonik_allegro",
      "error: hand spec 'menagerie:wonik_allegro' needs the mujoco-menagerie package: "
      "pip install 'synergrasp[menagerie]' (or pip install mujoco-menagerie)"),
-    (True, "menagerie:allegro", "error: unknown MuJoCo Menagerie model 'allegro'; available: shadow_hand, wonik_allegro"),
+    (True, "menagerie:allegro",
+     "error: unknown MuJoCo Menagerie model 'allegro'; available: shadow_hand, wonik_allegro"),
     (True, "menagerie:wonik_allegro/scene",
      "error: unknown wonik_allegro entry point 'scene'; available: left_hand, right_hand, scene_left, scene_right"),
     (True, "menagerie:shadow_hand/right_hand",

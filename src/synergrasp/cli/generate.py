@@ -18,7 +18,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "exactly (penetration, contacts, Ferrari-Canny epsilon) and write the grasp file. Ctrl-C keeps the trials "
         "that finished.",
     )
-    parser.add_argument("--hand", default="barrett", help="built-in hand or MJCF path (default barrett)")
+    parser.add_argument("--hand", default="barrett",
+                        help="built-in hand, MJCF path or menagerie:NAME[/ENTRY] (default barrett)")
     parser.add_argument("--object", default="spray_flask", help="built-in object, spec or mesh path (default spray_flask)")
     parser.add_argument("--positions", type=int, default=5, help="start positions (default %(default)s)")
     parser.add_argument("--orientations", type=int, default=637, help="start orientations (default %(default)s)")

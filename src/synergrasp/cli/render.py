@@ -16,7 +16,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Render a hand with MuJoCo's offscreen renderer (EGL unless MUJOCO_GL says otherwise). "
         "The camera frames hand and object by itself.",
     )
-    parser.add_argument("--hand", help="built-in hand name or MJCF path (default: the grasp file's hand)")
+    parser.add_argument("--hand", help="built-in hand name, MJCF path or menagerie:NAME[/ENTRY] "
+                        "(default: the grasp file's hand)")
     parser.add_argument("--object", help="built-in object, spec (sphere:diameter=0.06) or mesh path")
     parser.add_argument("--joints", type=float, nargs="+", metavar="Q",
                         help="joint values [rad], all joints in MJCF order, or the actuated ones only")

@@ -10,10 +10,11 @@ from synergrasp.cli.output import print_json, print_table
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "robots", help="list the built-in hands and arms, or show what the tool makes of one (--hand)",
-        description="Without --hand: the built-in robots. With --hand (a built-in name or an MJCF path): its joints "
-        "and limits, couplings, actuators with the way each closes (posture actuators are held), the palm frame and "
+        description="Without --hand: the built-in robots. With --hand (a built-in name, an MJCF path or "
+        "menagerie:NAME[/ENTRY], a MuJoCo Menagerie model through the mujoco-menagerie package): its joints and "
+        "limits, couplings, actuators with the way each closes (posture actuators are held), the palm frame and "
         "approach axis at the open hand (root body frame), fingertip and contact sites, and the sidecar's traits.")
-    parser.add_argument("--hand", help="a built-in name or an MJCF path to describe")
+    parser.add_argument("--hand", help="a built-in name, an MJCF path or menagerie:NAME[/ENTRY] to describe")
     parser.add_argument("--json", action="store_true", help="print JSON instead of text")
     parser.set_defaults(handler=run_robots)
 

@@ -27,7 +27,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--out", metavar="COPY.h5", help="write the validated copy here instead of into FILE")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    parser.add_argument("--hand", help="built-in hand name or MJCF path (default: the file's hand)")
+    parser.add_argument("--hand", help="built-in hand name, MJCF path or menagerie:NAME[/ENTRY] "
+                        "(default: the file's hand)")
     parser.add_argument("--object", help="built-in object, spec or mesh path (default: the file's object)")
     parser.add_argument("--friction", type=float,
                         help=f"object friction coefficient (default {defaults.friction:g})")
