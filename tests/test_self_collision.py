@@ -80,3 +80,26 @@ def test_builtin_hands_have_no_self_collision_pairs():
 
     for name in ("barrett", "schunk_svh"):
         assert len(self_collision_pairs(load_robot(name))) == 0
+
+
+def test_closing_stops_each_finger_just_short_of_the_hand_itself(tmp_path):
+    """The sliders close toward each other: far from the object, conservative advancement would take both to
+    their 3 cm limit, 2 cm through each other; they stop where the spheres are about to touch (each 2 cm in)."""
+    from synergrasp.generate.closing import SELF_HALVINGS, close
+    from synergrasp.generate.problem import GraspProblem, initial_witness
+    from synergrasp.objects import get_object
+    from synergrasp.robots import load_robot
+    from synergrasp.robots.hand_closing import closing_directions, open_hand
+
+    path = tmp_path / "sliders.xml"
+    path.write_text(SLIDERS)
+    hand = load_robot(path)
+    assert closing_directions(hand).tolist() == [1.0, 1.0, 1.0]
+    problem = GraspProblem(hand, get_object("sphere:diameter=0.02"))
+    position, rotation = np.array([[0.0, 0.0, -1.0]]), np.eye(3)[None]  # the object 1 m away
+    start = open_hand(hand)[None]
+    closed, _ = close(problem, position, rotation, start, initial_witness(problem, position, rotation, start))
+    joints = hand.joints_from_actuated(closed)
+    assert self_penetration(hand, joints)[0] == 0.0
+    overlap = 2 * GAP - 2 * RADIUS  # the sliders' summed travel at which left and right touch
+    assert overlap - 2 * 0.03 / 2**SELF_HALVINGS <= closed[0, 0] + closed[0, 1] <= overlap  # each bisected its 3 cm

@@ -171,3 +171,16 @@ def test_validate_no_hold_is_recorded_and_the_wrapping_grasp_still_holds(tmp_pat
     assert not validated.attrs["sim_hold_object"] and validated.attrs["sim_lock"]  # the Barrett's joints lock
     assert main(["validate", str(source), "--json"]) == 0
     assert read_grasps(source).attrs["sim_hold_object"]
+    assert read_grasps(source).attrs["sim_retreat"] == ExecutionOptions().retreat > 0
+
+
+def test_validate_at_grasp_starts_from_the_grasp_itself(tmp_path, capsys, grasp_file_rows):
+    """--at-grasp: no back-off and no opening, recorded in the file; a grasp that holds from the approach holds
+    when closed from its own posture too (the wrapping Barrett grasp of the fixture)."""
+    source, copy = tmp_path / "g.h5", tmp_path / "at.h5"
+    write_grasps(source, grasp_file_rows.select([0]))
+    assert main(["validate", str(source), "--out", str(copy), "--at-grasp", "--json"]) == 0
+    capsys.readouterr()
+    validated = read_grasps(copy)
+    assert validated.attrs["sim_retreat"] == 0.0 and validated.attrs["sim_opening"] == 0.0
+    assert validated.success.tolist() == [True]

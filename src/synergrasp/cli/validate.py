@@ -45,6 +45,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--no-hold", action="store_true",
                         help="leave the object free while the hand approaches and closes (default: held at its "
                         "start pose, as by a support, and released to settle before the test)")
+    parser.add_argument("--at-grasp", action="store_true",
+                        help="start each grasp at its own pose and posture, then close (default: backed off "
+                        f"{defaults.execution.retreat:g} m along the approach, closing coordinates opened by "
+                        f"{defaults.execution.opening:g} rad, then approach and close)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(handler=run_validate)
 
@@ -61,7 +65,8 @@ def _options(args: argparse.Namespace):
         "max_rotation": None if args.max_rotation is None else float(np.deg2rad(args.max_rotation)),
     }
     return ValidationOptions(**{name: value for name, value in given.items() if value is not None},
-                             execution=ExecutionOptions(hold_object=not args.no_hold))
+                             execution=ExecutionOptions(hold_object=not args.no_hold,
+                                                        **({"retreat": 0.0, "opening": 0.0} if args.at_grasp else {})))
 
 
 def run_validate(args: argparse.Namespace) -> int:

@@ -7,7 +7,8 @@
 2. *Close*: every finger's closing coordinate (:class:`Fingers`) advances toward its joint limit by conservative
    advancement, ``da = (d_f - gap) / v_f``, with ``d_f`` the smallest signed distance of the geoms the coordinate moves
    and ``v_f`` a bound on how fast any point of them moves per radian, so no finger jumps through a thin part. A finger
-   stops within ``CLOSE_TOLERANCE`` of the gap or at its limit; all trials and fingers advance together. Spread
+   stops within ``CLOSE_TOLERANCE`` of the gap or at its limit, or, by halving its step, just short of running into
+   the hand itself (:mod:`synergrasp.grasp.self_collision`); all trials and fingers advance together. Spread
    coordinates keep the trial's value.
 """
 
@@ -26,6 +27,7 @@ from synergrasp.generate.problem import (
 )
 from synergrasp.generate.trials import Trials
 from synergrasp.grasp.contacts import hand_collision_geoms
+from synergrasp.grasp.self_collision import self_collision_pairs, self_contacts
 from synergrasp.robots.hand_closing import actuated_bounds, closing_directions, open_hand
 from synergrasp.robots.kinematics import body_poses, site_poses
 from synergrasp.robots.model import RobotModel
@@ -133,6 +135,7 @@ def close(problem: GraspProblem, position: np.ndarray, rotation: np.ndarray, act
     fingers = hand_fingers(problem.hand)
     lower, upper = actuated_bounds(problem.hand)
     limit = np.where(fingers.direction > 0, upper[fingers.coordinate], lower[fingers.coordinate])
+    limit = np.repeat(limit[None], len(position), axis=0)  # (B, nf): lowered where a finger met the hand itself
     actuated = actuated.copy()
     witness = witness.copy()
     moving = np.ones((len(position), len(fingers.coordinate)), dtype=bool)
@@ -150,12 +153,52 @@ def close(problem: GraspProblem, position: np.ndarray, rotation: np.ndarray, act
         gap = finger_sd - CONTACT_GAP
         value = actuated[rows][:, fingers.coordinate]
         target = value + fingers.direction * gap / fingers.speed
-        target = np.where(fingers.direction > 0, np.minimum(target, limit), np.maximum(target, limit))
-        at_limit = np.isclose(value, limit) & (gap > 0)
+        bound = limit[rows]
+        target = np.where(fingers.direction > 0, np.minimum(target, bound), np.maximum(target, bound))
+        at_limit = np.isclose(value, bound) & (gap > 0)
         still = moving[rows] & (np.abs(gap) > CLOSE_TOLERANCE) & ~at_limit
         new = np.where(moving[rows], target, value)
         values = actuated[rows]
         values[:, fingers.coordinate] = new
-        actuated[rows] = np.clip(values, lower, upper)
+        values = np.clip(values, lower, upper)
+        blocked = _self_blocked(problem.hand, fingers, values) & moving[rows]
+        if blocked.any():
+            # a finger whose step runs it into the hand itself bisects the step (SELF_HALVINGS times) between where
+            # it was and where it hit, keeps the last value clear of the hand and stops; where it hit is its limit
+            attempt = values[:, fingers.coordinate]
+            low = np.where(blocked, value, attempt)  # clear of the hand
+            high = attempt.copy()  # into the hand, for the blocked fingers
+            for _ in range(SELF_HALVINGS):
+                middle = np.where(blocked, 0.5 * (low + high), attempt)
+                trial = values.copy()
+                trial[:, fingers.coordinate] = middle
+                hit = _self_blocked(problem.hand, fingers, trial) & blocked
+                high = np.where(hit, middle, high)
+                low = np.where(blocked & ~hit, middle, low)
+            values[:, fingers.coordinate] = low
+            still &= ~blocked
+            limit[rows] = np.where(blocked, high, bound)
+        actuated[rows] = values
         moving[rows] = still
     return actuated, witness
+
+
+SELF_HALVINGS = 6
+"""Bisections of a finger's step that ran it into the hand itself: it stops within 1/64 of that step of the
+contact."""
+
+
+def _self_blocked(hand: RobotModel, fingers: Fingers, actuated: np.ndarray) -> np.ndarray:
+    """(B, nf) bool: the fingers that move a link of a penetrating self-collision pair at ``actuated`` (B, na);
+    all False for a hand without self-collision pairs."""
+    pairs = self_collision_pairs(hand)
+    blocked = np.zeros((len(actuated), len(fingers.coordinate)), dtype=bool)
+    if not len(pairs):
+        return blocked
+    penetrating = self_contacts(hand, hand.joints_from_actuated(actuated)).distance < 0.0  # (B, P)
+    if not penetrating.any():
+        return blocked
+    geom_body = np.array([g.body for g in hand_collision_geoms(hand)])
+    moves = np.array([[np.isin(pairs.bodies[:, side], geom_body[fingers.geoms[f]]) for side in (0, 1)]
+                      for f in range(len(fingers.coordinate))]).any(axis=1)  # (nf, P): finger f moves a pair body
+    return np.einsum("bp,fp->bf", penetrating, moves) > 0

@@ -30,6 +30,7 @@ import numpy as np
 
 from synergrasp._validation import check_int
 from synergrasp.grasp.contacts import SignedDistanceObject, hand_surface_points
+from synergrasp.grasp.self_collision import self_collision_pairs, self_penetration
 from synergrasp.robots.hand_closing import actuated_bounds, closing_directions, open_hand
 from synergrasp.robots.kinematics import body_poses, site_poses
 from synergrasp.robots.model import RobotModel
@@ -44,7 +45,8 @@ AIM_SPAN = 0.6
 """Aim points cover this fraction of the object's extent along its principal axis."""
 
 SPREAD_VALUES = (0.0, math.pi / 6.0, math.pi / 3.0, math.pi / 2.0)
-"""[rad] values the spread coordinates take, trial k getting ``SPREAD_VALUES[k % 4]`` (clipped into its limits)."""
+"""[rad] values the spread coordinates take, trial k getting ``SPREAD_VALUES[k % 4]`` (clipped into its limits; for a
+hand whose fingers would cross each other there, the negative value or 0)."""
 
 JITTER_ANGLE = math.radians(3.0)
 JITTER_FRACTION = 0.02
@@ -132,6 +134,25 @@ def _random_rotations(rng: np.random.Generator, count: int, max_angle: float) ->
     return axis_angle_matrix(axis, rng.uniform(0.0, max_angle, size=count))
 
 
+def _spread_starts(hand: RobotModel, lower: np.ndarray, upper: np.ndarray, spread: np.ndarray) -> np.ndarray:
+    """(len(SPREAD_VALUES), nspread) [rad] the spread coordinates' start values: each of ``SPREAD_VALUES`` clipped
+    into the coordinates' bounds, or its negative, or 0 (clipped), whichever first keeps the open hand out of
+    itself (fingers that swing across each other; :func:`~synergrasp.grasp.self_collision.self_penetration`)."""
+    values = np.asarray(SPREAD_VALUES)[:, None]
+    starts = np.clip(np.broadcast_to(values, (len(values), len(spread))), lower[spread], upper[spread])
+    if not len(self_collision_pairs(hand)) or not len(spread):
+        return starts
+    open_actuated = open_hand(hand)
+    for k, row in enumerate(starts):
+        for candidate in (row, np.clip(-values[k], lower[spread], upper[spread]), open_actuated[spread]):
+            actuated = open_actuated.copy()
+            actuated[spread] = candidate
+            if self_penetration(hand, hand.joints_from_actuated(actuated)[None])[0] <= 0.0:
+                starts[k] = candidate
+                break
+    return starts
+
+
 def make_trials(
     hand: RobotModel,
     obj: SignedDistanceObject,
@@ -166,8 +187,7 @@ def make_trials(
     actuated = np.broadcast_to(open_hand(hand), (count, hand.na)).copy()
     lower, upper = actuated_bounds(hand)
     spread = np.flatnonzero(closing_directions(hand) == 0)
-    values = np.asarray(SPREAD_VALUES)[np.arange(count) % len(SPREAD_VALUES)]
-    actuated[:, spread] = np.clip(values[:, None], lower[spread], upper[spread])
+    actuated[:, spread] = _spread_starts(hand, lower, upper, spread)[np.arange(count) % len(SPREAD_VALUES)]
     # The palm site on the line through the aim point, far enough back that the hand surely clears the object.
     reach = float(np.max(np.linalg.norm(_hand_points_root(hand, actuated) - palm_position, axis=-1)))
     standoff = np.linalg.norm(aim - obj.center_of_mass, axis=1) + float(obj.bounding_radius) + reach + CLEARANCE
