@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import matplotlib.image
 import numpy as np
@@ -187,3 +188,25 @@ def test_robots_describes_one_hand_as_the_tool_sees_it(tmp_path, capsys):
     assert "left_j" in out and "right_j" in out  # the joint table; right_j follows left_j
     code, _, err = run(capsys, "robots", "--hand", "nowhere")
     assert code == 2 and err.count("\n") == 1 and "unknown robot 'nowhere'" in err
+
+
+SHADOW = Path(__file__).resolve().parents[2] / "shared" / "ecosystem" / "hands" / "shadow_hand" / "right_hand.xml"
+
+
+@pytest.mark.skipif(not SHADOW.is_file(), reason="the shared ecosystem hands are not on this machine")
+def test_robots_shows_what_the_tool_makes_of_the_shadow_hand_as_shipped(capsys):
+    """The Shadow hand's MJCF starts at the forearm, has one site and drives J1 + J2 of four fingers by tendons:
+    the palm is the root, the wrist the mount; each tendon is one coordinate whose servo target is twice it; the
+    palm frame faces the side of the MJCF's own grasp_site (-y of the palm) and has a fingertip on each distal."""
+    code, out, _ = run(capsys, "robots", "--hand", str(SHADOW), "--json")
+    assert code == 0
+    shadow = json.loads(out)
+    assert shadow["root_body"] == "rh_palm" and shadow["mount_joints"] == ["rh_WRJ2", "rh_WRJ1"]
+    assert {"root_body", "palm_site", "approach_axis", "fingertip_sites"} <= set(shadow["inferred"])
+    tendons = {a["name"]: (a["coordinate"], a["length_gain"]) for a in shadow["actuators"] if a["length_gain"] != 1}
+    assert tendons == {f"rh_A_{f}J0": (f"rh_{f}J2", 2.0) for f in ("FF", "MF", "RF", "LF")}
+    assert {c["joint"]: c["follows"] for c in shadow["couplings"]} == {f"rh_{f}J1": f"rh_{f}J2"
+                                                                       for f in ("FF", "MF", "RF", "LF")}
+    assert not any(a["name"].startswith("rh_A_WRJ") for a in shadow["actuators"])
+    assert shadow["palm"]["approach_axis"][1] < -0.95  # the palm faces -y
+    assert sorted(shadow["fingertip_sites"]) == sorted(f"synergrasp_tip_rh_{f}distal" for f in ("ff", "mf", "rf", "lf", "th"))

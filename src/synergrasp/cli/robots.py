@@ -12,8 +12,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "robots", help="list the built-in hands and arms, or show what the tool makes of one (--hand)",
         description="Without --hand: the built-in robots. With --hand (a built-in name, an MJCF path or "
         "menagerie:NAME[/ENTRY], a MuJoCo Menagerie model through the mujoco-menagerie package): its joints and "
-        "limits, couplings, actuators with the way each closes (posture actuators are held), the palm frame and "
-        "approach axis at the open hand (root body frame), fingertip and contact sites, and the sidecar's traits.")
+        "limits, couplings (joint equalities and fixed tendons), actuators with the way each closes (posture "
+        "actuators are held), the palm frame and approach axis at the open hand (root body frame), fingertip and "
+        "contact sites, the sidecar's traits, the joints above the root (held) and what was inferred from the MJCF.")
     parser.add_argument("--hand", help="a built-in name, an MJCF path or menagerie:NAME[/ENTRY] to describe")
     parser.add_argument("--json", action="store_true", help="print JSON instead of text")
     parser.set_defaults(handler=run_robots)
@@ -53,13 +54,15 @@ def robot_description(name: str) -> dict:
                   "gain": float(model.coupling[j, leader[j]]), "offset": float(model.coupling_offset[j])}
                  for j in range(model.nj) if j not in model.actuated_joints]
     description: dict = {"name": name, "kind": model.kind, "mjcf": str(model.mjcf_path), "root_body": model.root_body,
+                         "mount_joints": list(model.mount_joints), "inferred": list(model.inferred),
                          "joints": joints, "actuated": list(model.actuated_names), "couplings": couplings}
     if model.kind == "arm":
         return {**description, "flange_site": model.flange_site}
     direction = closing_directions(model)
     description["actuators"] = [
         {"name": a, "coordinate": model.actuated_names[k], "closing": int(direction[k]),
-         "posture": a in model.posture_actuators} for a, k in zip(model.actuator_names, model.actuator_coordinates)]
+         "posture": a in model.posture_actuators, "length_gain": float(gain)}
+        for a, k, gain in zip(model.actuator_names, model.actuator_coordinates, model.actuator_gain)]
     if model.palm_site is not None:
         palm = site_poses(model, model.joints_from_actuated(open_hand(model)), [model.palm_site])
         description["palm"] = {"site": model.palm_site, "position_m": palm.position[0].tolist(),
@@ -75,6 +78,10 @@ def robot_description(name: str) -> dict:
 
 def _print_description(d: dict) -> None:
     print(f"{d['name']} ({d['kind']}): {d['mjcf']}, root body {d['root_body']}")
+    if d["mount_joints"]:
+        print(f"mount (above the root, held at the MJCF's rest pose): {', '.join(d['mount_joints'])}")
+    if d["inferred"]:
+        print(f"inferred from the MJCF (a sidecar overrides): {', '.join(d['inferred'])}")
     print_table([(j["name"], f"{j['lower']:.4g}", f"{j['upper']:.4g}") for j in d["joints"]],
                 ("joint", "lower", "upper"))
     if d["couplings"]:
@@ -83,12 +90,12 @@ def _print_description(d: dict) -> None:
     if "actuators" not in d:
         print(f"flange site: {d['flange_site']}")
         return
-    print_table([(a["name"], a["coordinate"], "held (posture)" if a["posture"] else
-                  {1: "closes +", -1: "closes -", 0: "held"}[a["closing"]]) for a in d["actuators"]],
-                ("actuator", "drives", "when closing"))
+    print_table([(a["name"], a["coordinate"] + (f" x {a['length_gain']:g}" if a["length_gain"] != 1 else ""),
+                  "held (posture)" if a["posture"] else {1: "closes +", -1: "closes -", 0: "held"}[a["closing"]])
+                 for a in d["actuators"]], ("actuator", "drives", "when closing"))
     palm = d["palm"]
     if palm is None:
-        print("palm: no palm site (the root body frame is used); name one in the sidecar")
+        print("palm: no palm site (the root body frame is used; none could be inferred); name one in the sidecar")
     else:
         position = ", ".join(f"{v:.4f}" for v in palm["position_m"])
         approach = ", ".join(f"{v:.3f}" for v in palm["approach_axis"])

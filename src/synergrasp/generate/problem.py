@@ -345,8 +345,11 @@ def project_witness(
         moved = x - np.maximum(np.abs(sd), _MIN_STEP)[..., None] * gradient
         local = np.einsum("bgji,bgj->bgi", geom_R, moved - geom_p)
         candidate = np.empty_like(local)
-        for g, column in enumerate(columns):
-            candidate[:, g] = problem.geoms[column].project_local(local[:, g])
+        for group in _projection_groups(problem, tuple(int(c) for c in columns)):
+            if len(group) == 1:
+                candidate[:, group[0]] = problem.geoms[columns[group[0]]].project_local(local[:, group[0]])
+            else:  # geoms of one mesh (the Shadow hand's four distal links): one query for all their points
+                candidate[:, group] = problem.geoms[columns[group[0]]].project_local(local[:, group])
         x_new = geom_p + np.einsum("bgij,bgj->bgi", geom_R, candidate)
         sd_new, gradient_new = obj.signed_distance_and_gradient(x_new)
         better = sd_new < sd
@@ -355,6 +358,16 @@ def project_witness(
         sd = np.where(better, sd_new, sd)
         gradient = np.where(better[..., None], gradient_new, gradient)
     return witness, sd
+
+
+def _projection_groups(problem: GraspProblem, columns: tuple[int, ...]) -> list[list[int]]:
+    """Positions in ``columns`` grouped by the mesh their geoms share (a primitive geom alone): the geoms of one
+    :class:`~synergrasp.grasp.mesh_geom.MeshGeometry` project their points in one query (the same points)."""
+    groups: dict[int, list[int]] = {}
+    for position, column in enumerate(columns):
+        mesh = problem.geoms[column].mesh
+        groups.setdefault(id(mesh) if mesh is not None else -1 - position, []).append(position)
+    return list(groups.values())
 
 
 _SEED_SPACING = 0.012  # [m] surface samples used to seed the witness points

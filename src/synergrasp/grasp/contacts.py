@@ -291,22 +291,6 @@ def _shared_mesh(meshes: dict[int, MeshGeometry], m: mujoco.MjModel, geom: int, 
     return meshes[mesh]
 
 
-def _mount_frames(hand: RobotModel) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-    """MuJoCo id -> pose in the root frame (position (3,) [m], rotation (3, 3)) of each body above the hand's root
-    body (the bodies the MJCF starts with above the palm), at qpos0, where the scenes hold them."""
-    m = hand.mj_model
-    root = int(hand.tree.mj_body[0])
-    data = mujoco.MjData(m)
-    mujoco.mj_kinematics(m, data)
-    R_root = data.xmat[root].reshape(3, 3)
-    frames = {}
-    body = int(m.body_parentid[root])
-    while body > 0:
-        frames[body] = (R_root.T @ (data.xpos[body] - data.xpos[root]), R_root.T @ data.xmat[body].reshape(3, 3))
-        body = int(m.body_parentid[body])
-    return frames
-
-
 @lru_cache(maxsize=16)
 def hand_collision_geoms(hand: RobotModel) -> tuple[CollisionGeom, ...]:
     """The hand's collision geoms (every geom on a body of the hand with ``contype`` or ``conaffinity`` set).
@@ -318,7 +302,7 @@ def hand_collision_geoms(hand: RobotModel) -> tuple[CollisionGeom, ...]:
     """
     m = hand.mj_model
     tree_index = {int(b): i for i, b in enumerate(hand.tree.mj_body)}
-    mount = _mount_frames(hand)
+    mount = {body: (p, R) for body, p, R in zip(hand.mount.bodies, hand.mount.position, hand.mount.rotation)}
     geoms = []
     meshes: dict[int, MeshGeometry] = {}  # one per MuJoCo mesh: geoms sharing a mesh share its samples
     for g in range(m.ngeom):

@@ -64,10 +64,7 @@ def _tree_index(hand: RobotModel) -> np.ndarray:
     m = hand.mj_model
     index = np.full(m.nbody, -1, dtype=np.int64)
     index[hand.tree.mj_body] = np.arange(len(hand.tree.mj_body))
-    body = int(m.body_parentid[int(hand.tree.mj_body[0])])
-    while body > 0:
-        index[body] = 0
-        body = int(m.body_parentid[body])
+    index[list(hand.mount.bodies)] = 0
     return index
 
 
@@ -109,10 +106,8 @@ class _Workspace:
         self.model = copy.deepcopy(hand.mj_model)
         self.model.geom_margin[:] = SELF_MARGIN
         self.data = mujoco.MjData(self.model)
-        mujoco.mj_kinematics(self.model, self.data)
-        root = int(hand.tree.mj_body[0])
-        self.root_rotation = self.data.xmat[root].reshape(3, 3).copy()
-        self.root_position = self.data.xpos[root].copy()
+        self.root_rotation = hand.mount.root_rotation
+        self.root_position = hand.mount.root_position
         self.qpos = self.model.jnt_qposadr[hand.tree.mj_joint]
         pairs = self_collision_pairs(hand).mj_bodies
         self.row = np.full((self.model.nbody, self.model.nbody), -1, dtype=np.int64)

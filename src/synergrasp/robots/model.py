@@ -6,13 +6,15 @@ functions of :mod:`synergrasp.robots.kinematics`, Pinocchio-style.
 MJCF is the single source of truth for geometry, joints, limits, couplings and actuators. What MJCF cannot say (which
 site is the palm frame, the approach axis, which sites are contact candidates) comes from a small TOML sidecar:
 ``<name>.toml`` beside a built-in model, or for a user's MJCF file ``hand.xml`` the file ``hand.synergrasp.toml``
-(or ``hand.toml``) beside it, or an explicit ``sidecar=`` path. Without a sidecar, a user hand gets defaults: the root
-body frame as palm frame, +z as approach axis, and every site of the model as a contact candidate.
+(or ``hand.toml``) beside it, or an explicit ``sidecar=`` path. What a hand's sidecar does not name is inferred from
+the MJCF (:mod:`synergrasp.robots.inference`): the root body (below a forearm and wrist), the palm frame and approach
+axis, the fingertips; the contact candidates are then the fingertips, the palm and the MJCF's own sites.
 
 Sidecar keys (all optional for a user hand)::
 
     kind = "hand"                     # "hand" | "arm" | "arm_hand"
-    root_body = "base"                # default: the first body under <worldbody>
+    root_body = "base"                # default: hands, the palm (robots.inference); else the first body under
+                                      #   <worldbody>
     palm_site = "palm"                # hands: site whose frame is the palm frame
     approach_axis = [0.0, 0.0, 1.0]   # hands: approach direction in the palm site frame
     fingertip_sites = ["f1_tip", ...]
@@ -41,6 +43,7 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 
 import mujoco
@@ -111,6 +114,27 @@ class KinematicTree:
     mj_site: np.ndarray = field(repr=False)  # (nsite,) int, each site's MuJoCo id
 
 
+@dataclass(frozen=True)
+class Mount:
+    """Where a robot's root body sits in its MJCF at qpos0, and the bodies above it (a forearm, a wrist), rigid with
+    it in every scene (their joints, a hand's ``mount_joints``, are held at qpos0).
+
+    Attributes:
+        bodies: MuJoCo ids of the bodies above the root, from its parent up to the child of the world (empty when the
+            root is that child).
+        position, rotation: (n, 3) [m] and (n, 3, 3) their poses in the root frame.
+        top: name of the child of the world the root hangs from (the root itself when ``bodies`` is empty).
+        root_position, root_rotation: (3,) [m] and (3, 3) the root's pose in the MJCF's world frame.
+    """
+
+    bodies: tuple[int, ...]
+    position: np.ndarray
+    rotation: np.ndarray
+    top: str
+    root_position: np.ndarray
+    root_rotation: np.ndarray
+
+
 @dataclass(frozen=True, eq=False)
 class RobotModel:
     """An immutable robot description compiled from MJCF.
@@ -125,13 +149,14 @@ class RobotModel:
         kind: "hand", "arm" or "arm_hand".
         mjcf_path: the MJCF file (None for a model compiled from a string).
         mj_model: the compiled MuJoCo model. Treat it as read-only; make an ``mujoco.MjData`` for state.
-        root_body: name of the robot's root body (the hand base). Kinematics is expressed in its frame.
+        root_body: name of the robot's root body (the hand base). Kinematics is expressed in its frame. A hand's
+            joints on it or above it are the mount (``mount_joints``), not the hand's.
         joint_names: (nj,) names.
         joint_lower, joint_upper: (nj,) joint limits [rad] (or [m] for slide joints).
         actuated_joints: (na,) indices into ``joint_names`` of the actuated coordinates.
         coupling: (nj, na) matrix C with joints = C @ actuated + offset.
         coupling_offset: (nj,) [rad].
-        actuator_names: names of the MJCF actuators.
+        actuator_names: names of the robot's MJCF actuators (a hand's mount actuators are not among them).
         palm_site, approach_axis: hands: the palm frame's site and the approach direction (3,) in that frame.
         fingertip_sites, contact_sites: hands: site names.
         flange_site: arms: site where a hand mounts.
@@ -152,8 +177,14 @@ class RobotModel:
         hand_prefix: arm_hand: the prefix of the hand's names in the combined model ("" for none).
         closing_overrides: hands: (actuator, +1 / -1 / 0) pairs of the sidecar's ``closing_directions``, over the
             geometric guess of :func:`synergrasp.robots.hand_closing.closing_directions`.
-        sidecar_sites: the sites the sidecar adds to the MJCF, (name, body, pos (3,) [m], quat (4,)); every scene
-            built from the MJCF file adds them too (:func:`add_sidecar_sites`).
+        sidecar_sites: the sites the sidecar adds to the MJCF, (name, body, pos (3,) [m], quat (4,)), and the
+            inferred ones; every scene built from the MJCF file adds them too (:func:`add_sidecar_sites`).
+        actuator_coordinates: (nu,) int, per actuator (``actuator_names`` order) the actuated coordinate it drives.
+        actuator_gain, actuator_bias: (nu,) each actuator's length (a position servo's target) as
+            ``gain x coordinate + bias`` (gear x coefficients through the coupling; :meth:`actuator_controls`).
+        mount_joints: a hand's joints on its root body or above it (a wrist): held at qpos0 in the scenes, their
+            actuators not the hand's.
+        inferred: the sidecar keys that were inferred from the MJCF ("root_body", "palm_site", ...).
     """
 
     name: str
@@ -216,6 +247,29 @@ class RobotModel:
     def actuated_upper(self) -> np.ndarray:
         """(na,) upper limits of the actuated coordinates."""
         return self.joint_upper[self.actuated_joints]
+
+    @cached_property
+    def mount(self) -> Mount:
+        """The root's pose in the MJCF and the bodies above it (:class:`Mount`), at qpos0."""
+        m = self.mj_model
+        data = mujoco.MjData(m)
+        mujoco.mj_kinematics(m, data)
+        root = int(self.tree.mj_body[0])
+        R_root = data.xmat[root].reshape(3, 3).copy()
+        p_root = data.xpos[root].copy()
+        bodies = []
+        body = int(m.body_parentid[root])
+        while body > 0:
+            bodies.append(body)
+            body = int(m.body_parentid[body])
+        return Mount(
+            bodies=tuple(bodies),
+            position=_readonly(np.array([R_root.T @ (data.xpos[b] - p_root) for b in bodies]).reshape(-1, 3)),
+            rotation=_readonly(np.array([R_root.T @ data.xmat[b].reshape(3, 3) for b in bodies]).reshape(-1, 3, 3)),
+            top=_name(m, mujoco.mjtObj.mjOBJ_BODY, bodies[-1] if bodies else root),
+            root_position=_readonly(p_root),
+            root_rotation=_readonly(R_root),
+        )
 
     def actuator_controls(self, actuated: np.ndarray) -> np.ndarray:
         """The controls (batch, nu) of the robot's actuators (``actuator_names`` order) that put each at the length
@@ -381,7 +435,8 @@ def _check_constraints(m: mujoco.MjModel, name: str, joint_ids: list[int]) -> No
         if touches:
             raise ModelError(f"{name}: equality {_name(m, mujoco.mjtObj.mjOBJ_EQUALITY, e)} is a {kind} constraint "
                              "on the robot (a closed-chain linkage); only joint couplings are supported")
-    driven = {int(m.actuator_trnid[a, 0]) for a in range(m.nu) if int(m.actuator_trntype[a]) == int(mujoco.mjtTrn.mjTRN_TENDON)}
+    driven = {int(m.actuator_trnid[a, 0]) for a in range(m.nu)
+              if int(m.actuator_trntype[a]) == int(mujoco.mjtTrn.mjTRN_TENDON)}
     for t in range(m.ntendon):
         joints = {int(m.wrap_objid[w]) for w in range(int(m.tendon_adr[t]), int(m.tendon_adr[t] + m.tendon_num[t]))
                   if int(m.wrap_type[w]) == int(mujoco.mjtWrap.mjWRAP_JOINT)}
@@ -440,8 +495,8 @@ def _coupling(m: mujoco.MjModel, joint_ids: list[int], tendons: list[Wraps]
     return np.array([index[j] for j in actuated], dtype=np.int64), C, offset
 
 
-def _actuator_maps(transmissions: list[tuple[int, Wraps]], joint_ids: list[int], actuated: np.ndarray,
-                   C: np.ndarray, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _actuator_maps(transmissions: list[tuple[int, Wraps]], joint_ids: list[int], C: np.ndarray, offset: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per actuator: the actuated coordinate it drives, and the gain and bias of its length in that coordinate
     (length = gain x coordinate + bias), (nu,) each, read-only."""
     index = {j: i for i, j in enumerate(joint_ids)}
@@ -545,7 +600,7 @@ def compile_model(
     _check_constraints(m, name, joint_ids)
     actuated, C, offset = _coupling(m, joint_ids, [wraps for _, wraps in transmissions if len(wraps) > 1])
     tree = _flatten_tree(m, root, joint_ids)
-    actuator_coordinates, actuator_gain, actuator_bias = _actuator_maps(transmissions, joint_ids, actuated, C, offset)
+    actuator_coordinates, actuator_gain, actuator_bias = _actuator_maps(transmissions, joint_ids, C, offset)
 
     def site(key: str) -> str | None:
         value = meta.get(key)

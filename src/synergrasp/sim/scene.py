@@ -11,7 +11,6 @@ other), object geoms contype 1 / conaffinity 1, so hands collide with objects on
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 
 import mujoco
 import numpy as np
@@ -84,33 +83,17 @@ def hand_spec(hand: RobotModel) -> mujoco.MjSpec:
     return spec
 
 
-@lru_cache(maxsize=32)
-def _mount(hand: RobotModel) -> tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The hand's top body (the child of the world its root hangs from), its pose in the root frame
-    ``T_root_top`` (position (3,) [m], rotation (3, 3)), and the root's world pose in the MJCF at qpos0."""
-    m = hand.mj_model
-    root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, hand.root_body)
-    top = root
-    while int(m.body_parentid[top]) != 0:
-        top = int(m.body_parentid[top])
-    data = mujoco.MjData(m)
-    mujoco.mj_kinematics(m, data)
-    R_root = data.xmat[root].reshape(3, 3).copy()
-    p_root = data.xpos[root].copy()
-    R_top = data.xmat[top].reshape(3, 3)
-    return (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, top) or f"body{top}", R_root.T @ (data.xpos[top] - p_root),
-            R_root.T @ R_top, p_root, R_root)
-
-
 def mount_pose(hand: RobotModel, position: np.ndarray | None, rotation: np.ndarray | None
                ) -> tuple[str, np.ndarray, np.ndarray]:
     """The hand's top body (a child of the world) and its pose ``T_world_top`` (position (3,) [m], rotation (3, 3))
     that puts the root body at ``T_world_root`` = (``position``, ``rotation``); a None keeps the root's MJCF
     position or orientation. The top body is the root body itself unless the MJCF starts above the palm."""
-    top, p_root_top, R_root_top, p_default, R_default = _mount(hand)
-    p = p_default if position is None else np.asarray(position, dtype=np.float64)
-    R = R_default if rotation is None else np.asarray(rotation, dtype=np.float64)
-    return top, p + R @ p_root_top, R @ R_root_top
+    mount = hand.mount
+    p = mount.root_position if position is None else np.asarray(position, dtype=np.float64)
+    R = mount.root_rotation if rotation is None else np.asarray(rotation, dtype=np.float64)
+    if not mount.bodies:
+        return mount.top, p, R
+    return mount.top, p + R @ mount.position[-1], R @ mount.rotation[-1]
 
 
 def add_object(
@@ -220,7 +203,7 @@ def _scene(model: mujoco.MjModel, hand: RobotModel) -> Scene:
     object_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
     geom_body = model.geom_bodyid
     object_geoms = np.flatnonzero(geom_body == object_body) if object_body >= 0 else np.zeros(0, dtype=np.int64)
-    top = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, _mount(hand)[0])
+    top = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, hand.mount.top)
     hand_bodies = {b for b in range(model.nbody) if body_descends_from(model, b, top)}
     hand_geoms = np.array([g for g in range(model.ngeom) if int(geom_body[g]) in hand_bodies], dtype=np.int64)
     return Scene(
@@ -454,7 +437,7 @@ def physics_scene(
         spec = hand_spec(hand)
         set_grasp_physics(spec, timestep=timestep, gravity=0.0)
         spec.option.noslip_iterations = noslip_iterations
-        top = spec.body(_mount(hand)[0])
+        top = spec.body(hand.mount.top)
         top.add_freejoint(name=f"{top.name}_free")
         for body in (top, *top.find_all(mujoco.mjtObj.mjOBJ_BODY)):
             body.gravcomp = 1.0
@@ -513,7 +496,7 @@ def _physics_scene(model: mujoco.MjModel, hand: RobotModel, switch_sources: list
     joint_ids = [ids(mujoco.mjtObj.mjOBJ_JOINT, name) for name in hand.joint_names]
     root_body = ids(mujoco.mjtObj.mjOBJ_BODY, hand.root_body)
     object_body = ids(mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
-    root_joint = int(model.body_jntadr[ids(mujoco.mjtObj.mjOBJ_BODY, _mount(hand)[0])])
+    root_joint = int(model.body_jntadr[ids(mujoco.mjtObj.mjOBJ_BODY, hand.mount.top)])
     actuators, gain, bias = _coordinate_actuators(model, hand)
     object_joint = int(model.body_jntadr[object_body])
     weld = ids(mujoco.mjtObj.mjOBJ_EQUALITY, BASE_WELD)
