@@ -36,3 +36,26 @@ def test_interrupted_generation_keeps_the_finished_chunks(tmp_path, monkeypatch,
                              grasps.rotation, grasps.joints)
     np.testing.assert_array_equal(checks.feasible, grasps.feasible)
     assert [p.name for p in tmp_path.iterdir()] == ["grasps.h5"]  # no temporary file left
+
+
+def test_a_terminated_generation_keeps_the_finished_chunks(tmp_path):
+    """SIGTERM (kill, timeout, a scheduler's time limit) ends a run as Ctrl-C does: sent once the first of three
+    chunks has finished, the file holds the finished chunks' trials, marked incomplete, and the exit code is 130."""
+    import signal
+    import subprocess
+    import sys
+
+    out = tmp_path / "grasps.h5"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "synergrasp", "generate", "--hand", "barrett", "--object", "sphere:diameter=0.08",
+         "--positions", "3", "--orientations", str(engine.CHUNK_SIZE), "--restarts", "0", "--workers", "1",
+         "--out", str(out)], stderr=subprocess.PIPE, text=True)
+    for line in process.stderr:  # a line at each tenth of the trials done; the first comes after the first chunk
+        if "generate:" in line:
+            break
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130, err
+    grasps = read_grasps(out)
+    assert len(grasps) in (engine.CHUNK_SIZE, 2 * engine.CHUNK_SIZE) and not grasps.attrs["complete"]
+    assert f"kept the {len(grasps)} finished trials" in err and "Traceback" not in err
