@@ -51,6 +51,8 @@ class Fingers:
         speed: (nf,) [m/rad] bound on the speed of any point of those geoms per unit of the coordinate
             (:func:`~synergrasp.generate.problem.actuated_speeds`).
         spread: (ns,) int the other actuated coordinates (spreads), held during the closing.
+        self_pairs: (nf, P) bool, the self-collision pairs (:func:`~synergrasp.grasp.self_collision.
+            self_collision_pairs`) with a link each coordinate moves (P = 0 for hands whose links never collide).
     """
 
     coordinate: np.ndarray
@@ -58,6 +60,7 @@ class Fingers:
     geoms: np.ndarray
     speed: np.ndarray
     spread: np.ndarray
+    self_pairs: np.ndarray
 
 
 @lru_cache(maxsize=16)
@@ -74,7 +77,12 @@ def hand_fingers(hand: RobotModel) -> Fingers:
             moved[f] |= np.array([body in tree.body_ancestors[g.body] for g in geoms])
     speed = actuated_speeds(hand)[coordinate]
     spread = np.flatnonzero(direction == 0)
-    return Fingers(coordinate=coordinate, direction=direction[coordinate], geoms=moved, speed=speed, spread=spread)
+    pair_bodies = self_collision_pairs(hand).bodies  # (P, 2)
+    geom_body = np.array([g.body for g in geoms])
+    self_pairs = np.array([np.isin(pair_bodies, geom_body[moved[f]]).any(axis=1) for f in range(len(coordinate))],
+                          dtype=bool).reshape(len(coordinate), len(pair_bodies))
+    return Fingers(coordinate=coordinate, direction=direction[coordinate], geoms=moved, speed=speed, spread=spread,
+                   self_pairs=self_pairs)
 
 
 def _geom_distances(problem: GraspProblem, position, rotation, actuated, witness, columns: np.ndarray):
@@ -135,7 +143,6 @@ def close(problem: GraspProblem, position: np.ndarray, rotation: np.ndarray, act
     fingers = hand_fingers(problem.hand)
     lower, upper = actuated_bounds(problem.hand)
     limit = np.where(fingers.direction > 0, upper[fingers.coordinate], lower[fingers.coordinate])
-    limit = np.repeat(limit[None], len(position), axis=0)  # (B, nf): lowered where a finger met the hand itself
     actuated = actuated.copy()
     witness = witness.copy()
     moving = np.ones((len(position), len(fingers.coordinate)), dtype=bool)
@@ -153,31 +160,31 @@ def close(problem: GraspProblem, position: np.ndarray, rotation: np.ndarray, act
         gap = finger_sd - CONTACT_GAP
         value = actuated[rows][:, fingers.coordinate]
         target = value + fingers.direction * gap / fingers.speed
-        bound = limit[rows]
-        target = np.where(fingers.direction > 0, np.minimum(target, bound), np.maximum(target, bound))
-        at_limit = np.isclose(value, bound) & (gap > 0)
+        target = np.where(fingers.direction > 0, np.minimum(target, limit), np.maximum(target, limit))
+        at_limit = np.isclose(value, limit) & (gap > 0)
         still = moving[rows] & (np.abs(gap) > CLOSE_TOLERANCE) & ~at_limit
         new = np.where(moving[rows], target, value)
         values = actuated[rows]
         values[:, fingers.coordinate] = new
         values = np.clip(values, lower, upper)
         blocked = _self_blocked(problem.hand, fingers, values) & moving[rows]
-        if blocked.any():
+        hitting = np.flatnonzero(blocked.any(axis=1))
+        if hitting.size:
             # a finger whose step runs it into the hand itself bisects the step (SELF_HALVINGS times) between where
-            # it was and where it hit, keeps the last value clear of the hand and stops; where it hit is its limit
-            attempt = values[:, fingers.coordinate]
-            low = np.where(blocked, value, attempt)  # clear of the hand
+            # it was and where it hit, keeps the last value clear of the hand and stops
+            sub, stuck = values[hitting], blocked[hitting]
+            attempt = sub[:, fingers.coordinate]
+            low = np.where(stuck, value[hitting], attempt)  # clear of the hand
             high = attempt.copy()  # into the hand, for the blocked fingers
             for _ in range(SELF_HALVINGS):
-                middle = np.where(blocked, 0.5 * (low + high), attempt)
-                trial = values.copy()
-                trial[:, fingers.coordinate] = middle
-                hit = _self_blocked(problem.hand, fingers, trial) & blocked
+                middle = np.where(stuck, 0.5 * (low + high), attempt)
+                sub[:, fingers.coordinate] = middle
+                hit = _self_blocked(problem.hand, fingers, sub) & stuck
                 high = np.where(hit, middle, high)
-                low = np.where(blocked & ~hit, middle, low)
-            values[:, fingers.coordinate] = low
+                low = np.where(stuck & ~hit, middle, low)
+            sub[:, fingers.coordinate] = low
+            values[hitting] = sub
             still &= ~blocked
-            limit[rows] = np.where(blocked, high, bound)
         actuated[rows] = values
         moving[rows] = still
     return actuated, witness
@@ -191,14 +198,7 @@ contact."""
 def _self_blocked(hand: RobotModel, fingers: Fingers, actuated: np.ndarray) -> np.ndarray:
     """(B, nf) bool: the fingers that move a link of a penetrating self-collision pair at ``actuated`` (B, na);
     all False for a hand without self-collision pairs."""
-    pairs = self_collision_pairs(hand)
-    blocked = np.zeros((len(actuated), len(fingers.coordinate)), dtype=bool)
-    if not len(pairs):
-        return blocked
+    if not fingers.self_pairs.shape[1]:
+        return np.zeros((len(actuated), len(fingers.coordinate)), dtype=bool)
     penetrating = self_contacts(hand, hand.joints_from_actuated(actuated)).distance < 0.0  # (B, P)
-    if not penetrating.any():
-        return blocked
-    geom_body = np.array([g.body for g in hand_collision_geoms(hand)])
-    moves = np.array([[np.isin(pairs.bodies[:, side], geom_body[fingers.geoms[f]]) for side in (0, 1)]
-                      for f in range(len(fingers.coordinate))]).any(axis=1)  # (nf, P): finger f moves a pair body
-    return np.einsum("bp,fp->bf", penetrating, moves) > 0
+    return np.einsum("bp,fp->bf", penetrating, fingers.self_pairs) > 0

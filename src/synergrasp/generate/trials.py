@@ -143,13 +143,15 @@ def _spread_starts(hand: RobotModel, lower: np.ndarray, upper: np.ndarray, sprea
     if not len(self_collision_pairs(hand)) or not len(spread):
         return starts
     open_actuated = open_hand(hand)
-    for k, row in enumerate(starts):
-        for candidate in (row, np.clip(-values[k], lower[spread], upper[spread]), open_actuated[spread]):
-            actuated = open_actuated.copy()
-            actuated[spread] = candidate
-            if self_penetration(hand, hand.joints_from_actuated(actuated)[None])[0] <= 0.0:
-                starts[k] = candidate
-                break
+    candidates = np.stack([starts, np.clip(-np.broadcast_to(values, starts.shape), lower[spread], upper[spread]),
+                           np.broadcast_to(open_actuated[spread], starts.shape)], axis=1)  # (values, 3, nspread)
+    actuated = np.broadcast_to(open_actuated, (*candidates.shape[:2], hand.na)).copy()
+    actuated[..., spread] = candidates
+    clear = self_penetration(hand, hand.joints_from_actuated(actuated.reshape(-1, hand.na))).reshape(
+        candidates.shape[:2]) <= 0.0
+    chosen = np.where(clear.any(axis=1), np.argmax(clear, axis=1), -1)
+    rows = np.flatnonzero(chosen >= 0)
+    starts[rows] = candidates[rows, chosen[rows]]
     return starts
 
 

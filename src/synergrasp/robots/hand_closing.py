@@ -25,8 +25,9 @@ MIN_CLOSING_GAIN = 1e-3
 
 CLOSING_FRACTION = 0.05
 """... and the least as a fraction of the fingertips' mean distance to the grasp centre at the open hand: a finger
-spread swings the fingertips around the centre and brings them a few per cent of it nearer (3 % for the Shadow
-hand's little finger spread), a flexion 10 % and more (measured on the built-in, Shadow and Allegro hands)."""
+spread swings the fingertips around the centre and brings them a little nearer, a flexion more. Measured: spreads
+at most 2.3 % (the Shadow hand's little finger), flexions 4.9 % (the Shadow's thumb middle joint, held by this
+threshold) to 20 % (the Barrett), the SVH's index MCP at 5.1 %."""
 
 
 def open_hand(hand: RobotModel) -> np.ndarray:

@@ -169,9 +169,10 @@ def _sample_configurations(m: mujoco.MjModel, joint_ids: list[int], count: int) 
     return np.random.default_rng(0).uniform(lower, upper, size=(count, len(joint_ids)))
 
 
-def infer_palm_site(m: mujoco.MjModel, root: int, joint_ids: list[int]) -> tuple[np.ndarray, np.ndarray]:
+def infer_palm_site(m: mujoco.MjModel, root: int, joint_ids: list[int], fingers: list[tuple[int, int]]
+                    ) -> tuple[np.ndarray, np.ndarray]:
     """The palm frame in the root body frame, as (position (3,) [m], rotation (3, 3), columns x, y, z), z the
-    approach axis.
+    approach axis; ``fingers`` are the hand's :func:`digits`.
 
     * z, the palm normal: the axis of least spread of the palm's collision geometry (the root body and the bodies
       fixed to it), pointing to the side where the fingertips are on average over configurations drawn within the
@@ -187,7 +188,6 @@ def infer_palm_site(m: mujoco.MjModel, root: int, joint_ids: list[int]) -> tuple
     data = mujoco.MjData(m)
     mujoco.mj_kinematics(m, data)
     palm = np.concatenate([_in_root(data, root, b, _body_points(m, b, directions)) for b in _rigid_bodies(m, root)])
-    fingers = digits(m, root)
     if len(palm) < 4 or not fingers:
         raise ValueError("the palm has no collision geometry or the hand no finger")
     centre = 0.5 * (palm.min(axis=0) + palm.max(axis=0))
@@ -215,8 +215,9 @@ def infer_palm_site(m: mujoco.MjModel, root: int, joint_ids: list[int]) -> tuple
     return position, rotation
 
 
-def infer_fingertip_sites(m: mujoco.MjModel, root: int) -> list[tuple[int, np.ndarray]]:
-    """(tip body, point (3,) [m] in its frame) per finger (:func:`digits` order): the point of the last link's
+def infer_fingertip_sites(m: mujoco.MjModel, root: int, fingers: list[tuple[int, int]]
+                          ) -> list[tuple[int, np.ndarray]]:
+    """(tip body, point (3,) [m] in its frame) per finger of ``fingers`` (:func:`digits`): the point of the last link's
     collision geometry farthest along its pad direction tilted toward the tip (pad + tip / 2). The pad direction
     is the way the link moves when its nearest hinge (its own or the closest above it) turns toward the larger
     side of its range; the tip direction goes from that hinge's axis to the link's geometry."""
@@ -224,7 +225,7 @@ def infer_fingertip_sites(m: mujoco.MjModel, root: int) -> list[tuple[int, np.nd
     mujoco.mj_kinematics(m, data)
     directions = _directions(FINGERTIP_DIRECTIONS)
     sites = []
-    for _, tip in digits(m, root):
+    for _, tip in fingers:
         points = _body_points(m, tip, directions)
         centroid = points.mean(axis=0)
         body, hinge = tip, -1
@@ -255,14 +256,20 @@ def infer_fingertip_sites(m: mujoco.MjModel, root: int) -> list[tuple[int, np.nd
 
 def inferred_sites(m: mujoco.MjModel, root: int, joint_ids: list[int], *, palm: bool, fingertips: bool
                    ) -> list[tuple[str, str, tuple[float, ...], tuple[float, ...]]]:
-    """The inferred palm site (``palm``) and fingertip sites (``fingertips``) as sidecar site entries (site, body,
-    pos (3,) [m], quat (4,)), the palm's on the root body."""
+    """The inferred palm site (``palm``; none where the palm has no collision geometry or the hand no finger) and
+    fingertip sites (``fingertips``) as sidecar site entries (site, body, pos (3,) [m], quat (4,)), the palm's
+    :data:`PALM_SITE` on the root body."""
     name = lambda b: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}"  # noqa: E731
+    fingers = digits(m, root)
     entries = []
     if palm:
-        position, rotation = infer_palm_site(m, root, joint_ids)
-        entries.append((PALM_SITE, name(root), tuple(position.tolist()), tuple(matrix_to_quat(rotation).tolist())))
+        try:
+            position, rotation = infer_palm_site(m, root, joint_ids, fingers)
+            entries.append((PALM_SITE, name(root), tuple(position.tolist()),
+                            tuple(matrix_to_quat(rotation).tolist())))
+        except ValueError:
+            pass
     if fingertips:
-        for body, point in infer_fingertip_sites(m, root):
+        for body, point in infer_fingertip_sites(m, root, fingers):
             entries.append((FINGERTIP_PREFIX + name(body), name(body), tuple(point.tolist()), (1.0, 0.0, 0.0, 0.0)))
     return entries

@@ -58,10 +58,8 @@ class _MujocoWorkspace:
     def __init__(self, model: RobotModel):
         m, tree = model.mj_model, model.tree
         self.data = mujoco.MjData(m)
-        mujoco.mj_kinematics(m, self.data)
-        root = int(tree.mj_body[0])
-        self.root_rotation = self.data.xmat[root].reshape(3, 3).copy()
-        self.root_position = self.data.xpos[root].copy()
+        self.root_rotation = model.mount.root_rotation
+        self.root_position = model.mount.root_position
         self.at_world = bool(np.all(self.root_rotation == np.eye(3)) and np.all(self.root_position == 0.0))
         self.qpos = m.jnt_qposadr[tree.mj_joint]
         self.dof = m.jnt_dofadr[tree.mj_joint]

@@ -796,17 +796,14 @@ def _load_file(path: Path, meta: dict, name: str) -> RobotModel:
         return model
     palm = "palm_site" not in meta and "approach_axis" not in meta
     tips = "fingertip_sites" not in meta and "contact_sites" not in meta
-    m, root, joint_ids = model.mj_model, int(model.tree.mj_body[0]), [int(j) for j in model.tree.mj_joint]
-    try:
-        palm_entries = inferred_sites(m, root, joint_ids, palm=True, fingertips=False) if palm else []
-    except ValueError:
-        palm_entries, palm = [], False
-    tip_entries = inferred_sites(m, root, joint_ids, palm=False, fingertips=True) if tips else []
-    tips = bool(tip_entries)
+    entries = inferred_sites(model.mj_model, int(model.tree.mj_body[0]), [int(j) for j in model.tree.mj_joint],
+                             palm=palm, fingertips=tips) if palm or tips else []
+    tip_entries = [entry for entry in entries if entry[0] != PALM_SITE]
+    palm, tips = len(tip_entries) < len(entries), bool(tip_entries)
     if not (palm or tips):
         return model
     meta = {**meta, "sites": {**meta.get("sites", {}), **{
-        site: {"body": body, "pos": list(pos), "quat": list(quat)} for site, body, pos, quat in palm_entries + tip_entries}}}
+        site: {"body": body, "pos": list(pos), "quat": list(quat)} for site, body, pos, quat in entries}}}
     inferred = list(model.inferred)
     if palm:
         meta.update(palm_site=PALM_SITE, approach_axis=[0.0, 0.0, 1.0])

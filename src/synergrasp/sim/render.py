@@ -119,7 +119,7 @@ class GraspRenderer:
         self.scene = build_scene(hand, obj, studio=True)
         model = self.scene.model
         self.data = mujoco.MjData(model)
-        self._root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, mount_pose(hand, None, None)[0])
+        self._root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, hand.mount.top)
         self._object = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
         # a root body on a free joint is placed by its joint's qpos (the body pose is only its qpos0), any other
         # body by its pose in the model
@@ -140,7 +140,7 @@ class GraspRenderer:
         with :func:`draw_frames`' palm frame, approach axis, fingertips and contact sites."""
         model, data = self.scene.model, self.data
         if position is not None or rotation is not None:  # the root's pose, as the pose of the body it hangs from
-            _, position, rotation = mount_pose(self.scene.hand, position, rotation)
+            position, rotation = mount_pose(self.scene.hand, position, rotation)
         for body, pos, R in ((self._root, position, rotation), (self._object, object_position, object_rotation)):
             if body in self._home:
                 home_pos, home_quat = self._home[body]

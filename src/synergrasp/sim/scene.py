@@ -84,16 +84,16 @@ def hand_spec(hand: RobotModel) -> mujoco.MjSpec:
 
 
 def mount_pose(hand: RobotModel, position: np.ndarray | None, rotation: np.ndarray | None
-               ) -> tuple[str, np.ndarray, np.ndarray]:
-    """The hand's top body (a child of the world) and its pose ``T_world_top`` (position (3,) [m], rotation (3, 3))
-    that puts the root body at ``T_world_root`` = (``position``, ``rotation``); a None keeps the root's MJCF
-    position or orientation. The top body is the root body itself unless the MJCF starts above the palm."""
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """The pose ``T_world_top`` (position (3,) [m], rotation (3, 3)) of the hand's top body (``hand.mount.top``, a
+    child of the world) that puts the root body at ``T_world_root`` = (``position``, ``rotation``); a None keeps
+    the root's MJCF position or orientation. The top body is the root itself unless the MJCF starts above the palm."""
     mount = hand.mount
     p = mount.root_position if position is None else np.asarray(position, dtype=np.float64)
     R = mount.root_rotation if rotation is None else np.asarray(rotation, dtype=np.float64)
     if not mount.bodies:
-        return mount.top, p, R
-    return mount.top, p + R @ mount.position[-1], R @ mount.rotation[-1]
+        return p, R
+    return p + R @ mount.position[-1], R @ mount.rotation[-1]
 
 
 def add_object(
@@ -184,9 +184,9 @@ def build_scene(
     """
     spec = hand_spec(hand)
     if base_position is not None or base_rotation is not None:
-        top, position, rotation = mount_pose(hand, base_position, base_rotation)
-        spec.body(top).pos = position
-        spec.body(top).quat = matrix_to_quat(rotation)
+        position, rotation = mount_pose(hand, base_position, base_rotation)
+        spec.body(hand.mount.top).pos = position
+        spec.body(hand.mount.top).quat = matrix_to_quat(rotation)
     if obj is not None:
         add_object(spec, obj.mujoco_geoms())
     if studio:
@@ -314,7 +314,7 @@ class PhysicsScene:
         """Put the hand's root body and its mocap target at ``T_world_root``: position (3,) [m], rotation (3, 3)."""
         data.mocap_pos[self.mocap] = position
         data.mocap_quat[self.mocap] = matrix_to_quat(rotation)
-        _, top_position, top_rotation = mount_pose(self.hand, position, rotation)
+        top_position, top_rotation = mount_pose(self.hand, position, rotation)
         data.qpos[self.root_qpos:self.root_qpos + 3] = top_position
         data.qpos[self.root_qpos + 3:self.root_qpos + 7] = matrix_to_quat(top_rotation)
 
