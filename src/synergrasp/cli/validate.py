@@ -7,10 +7,12 @@ import argparse
 import numpy as np
 
 from synergrasp.cli.output import progress, print_json
+from synergrasp.errors import InvalidParameterError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from synergrasp.sim.options import ValidationOptions  # no MuJoCo: the defaults the help quotes
+    # no MuJoCo: the defaults the help quotes
+    from synergrasp.sim.options import BENCHMARK_SQUEEZE, PROTOCOLS, ValidationOptions
 
     defaults = ValidationOptions()
     parser = subparsers.add_parser(
@@ -49,6 +51,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="start each grasp at its own pose and posture, then close (default: backed off "
                         f"{defaults.execution.retreat:g} m along the approach, closing coordinates opened by "
                         f"{defaults.execution.opening:g} rad, then approach and close)")
+    parser.add_argument("--protocol", choices=PROTOCOLS, default="synergrasp",
+                        help="'synergrasp': the test above (default); 'dexgraspbench': the DexGraspBench benchmark's "
+                        "(0.1 kg object, friction 0.6, no gravity, pregrasp -> grasp -> squeeze with the object free, "
+                        "then a 1 N push along +-x, +-y, +-z for 2 s each; fails beyond 5 cm or 15 degrees; the "
+                        "pregrasp and squeeze are the grasp opened and closed by "
+                        f"{BENCHMARK_SQUEEZE:g} rad in its closing coordinates); it writes the "
+                        "benchmark's measures as columns sim_translation [m], sim_angle [deg], sim_penetration [m] "
+                        "and sim_contacts. The synergrasp protocol's options do not apply to it")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(handler=run_validate)
 
@@ -69,19 +79,34 @@ def _options(args: argparse.Namespace):
                                                         **({"retreat": 0.0, "opening": 0.0} if args.at_grasp else {})))
 
 
+_SYNERGRASP_ONLY = ("friction", "mass", "condim", "test_time", "max_translation", "max_rotation", "no_hold",
+                    "at_grasp")
+
+
 def run_validate(args: argparse.Namespace) -> int:
     from synergrasp.io import read_grasps, write_grasps
     from synergrasp.objects import get_object
     from synergrasp.robots import load_robot
-    from synergrasp.sim.validate import validate_grasp_set
 
+    if args.protocol == "dexgraspbench":
+        given = [f"--{name.replace('_', '-')}" for name in _SYNERGRASP_ONLY
+                 if getattr(args, name) not in (None, False)]
+        if given:
+            raise InvalidParameterError(f"{', '.join(given)}: options of the synergrasp protocol; the "
+                                        "dexgraspbench protocol has the benchmark's fixed settings")
     grasps = read_grasps(args.file)
     hand = load_robot(args.hand or grasps.hand)
     obj = get_object(args.object or grasps.object)
-    options = _options(args)
     with progress("validate", len(grasps), quiet=args.quiet or args.json) as bar:
-        validated, result = validate_grasp_set(
-            grasps, hand, obj, options=options, workers=args.workers, progress=bar)
+        if args.protocol == "dexgraspbench":
+            from synergrasp.sim.dexgraspbench import benchmark_grasp_set
+
+            validated, result = benchmark_grasp_set(grasps, hand, obj, workers=args.workers, progress=bar)
+        else:
+            from synergrasp.sim.validate import validate_grasp_set
+
+            validated, result = validate_grasp_set(grasps, hand, obj, options=_options(args), workers=args.workers,
+                                                   progress=bar)
     destination = args.out or args.file
     write_grasps(destination, validated)
     succeeded = int(result.success.sum())
@@ -90,13 +115,13 @@ def run_validate(args: argparse.Namespace) -> int:
         "grasps": len(result),
         "succeeded": succeeded,
         "failed": len(result) - succeeded,
-        "success_rate": result.success_rate,
+        "success_rate": float(np.mean(result.success)) if len(result) else float("nan"),
         "grasps_per_second": len(result) / result.seconds if result.seconds > 0 else None,
     }
     if args.json:
         print_json(summary)
     else:
-        rate = "n/a" if not len(result) else f"{result.success_rate:.3f}"
+        rate = "n/a" if not len(result) else f"{np.mean(result.success):.3f}"
         print(f"success_rate {rate} ({succeeded} of {len(result)} grasps held)")
         print(f"wrote {destination}")
     return 0

@@ -42,6 +42,7 @@ import numpy as np
 
 from synergrasp.robots.hand_closing import closing_directions
 from synergrasp.robots.kinematics import site_poses
+from synergrasp.robots.model import RobotModel
 from synergrasp.sim.options import ExecutionOptions
 from synergrasp.sim.scene import PhysicsScene
 
@@ -65,14 +66,15 @@ class Execution:
     object_rotation: np.ndarray
 
 
-def approach_direction(scene: PhysicsScene, joints: np.ndarray) -> np.ndarray:
-    """(3,) unit approach axis in the hand root frame (the palm site's approach axis at ``joints`` (nj,) [rad])."""
-    hand = scene.hand
+def approach_direction(hand: RobotModel, joints: np.ndarray) -> np.ndarray:
+    """(..., 3) unit approach axis in the hand root frame: the palm site's approach axis at ``joints`` (..., nj)
+    [rad] (one posture (nj,) or a batch (N, nj))."""
+    joints = np.asarray(joints, dtype=np.float64)
     if hand.palm_site is None or hand.approach_axis is None:
-        return np.array([0.0, 0.0, 1.0])
-    rotation = site_poses(hand, joints, [hand.palm_site]).rotation[0]
+        return np.broadcast_to(np.array([0.0, 0.0, 1.0]), (*joints.shape[:-1], 3)).copy()
+    rotation = site_poses(hand, joints, [hand.palm_site]).rotation[..., 0, :, :]
     axis = rotation @ np.asarray(hand.approach_axis, dtype=np.float64)
-    return axis / np.linalg.norm(axis)
+    return axis / np.linalg.norm(axis, axis=-1, keepdims=True)
 
 
 def _run(scene: PhysicsScene, data: mujoco.MjData, duration: float, interval: float,
@@ -118,7 +120,7 @@ def execute_grasp(
     actuated = hand.actuated_from_joints(joints)
     opened = hand.clip_actuated(actuated - options.opening * direction)
     target = hand.clip_actuated(actuated + options.closing * direction)
-    approach = rotation @ approach_direction(scene, joints)
+    approach = rotation @ approach_direction(hand, joints)
     start = position - options.retreat * approach
 
     scene.set_joints(data, hand.joints_from_actuated(opened))

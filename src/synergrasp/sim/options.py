@@ -13,10 +13,19 @@ from synergrasp._validation import check_int, check_positive
 from synergrasp.grasp.quality import DEFAULT_FRICTION  # the friction the exact checks assume is the one simulated
 
 __all__ = ["DEFAULT_CONDIM", "DEFAULT_DENSITY", "DEFAULT_FRICTION", "DEFAULT_NOSLIP_ITERATIONS", "DEFAULT_TIMESTEP",
-           "ExecutionOptions", "ValidationOptions"]
+           "BENCHMARK_SQUEEZE", "ExecutionOptions", "PROTOCOLS", "ValidationOptions"]
 
 DEFAULT_DENSITY = 500.0
 """Object density of physics scenes [kg/m^3] (a light plastic or wood part: a 6 cm sphere weighs 57 g)."""
+
+PROTOCOLS = ("synergrasp", "dexgraspbench")
+"""The physics tests of ``validate``: ours (:mod:`synergrasp.sim.validate`) and the DexGraspBench benchmark's
+(:mod:`synergrasp.sim.dexgraspbench`)."""
+
+BENCHMARK_SQUEEZE = 0.2
+"""[rad] how far the pregrasp opens and the squeeze closes each closing coordinate of a grasp that has only its grasp
+posture, in the DexGraspBench protocol (BODex's postures are symmetric about the grasp in the same way; its
+amounts come from its contact forces). The value is our execution's pre-grasp opening."""
 
 DEFAULT_CONDIM = 4
 """Contact dimensionality of the object in physics scenes: sliding friction plus torsional friction."""

@@ -292,6 +292,17 @@ def validate_grasps(
     )
 
 
+PHYSICS_PREFIX = "sim_"
+"""Prefix of the file attributes and extra columns a physics test writes (replaced by the next test's)."""
+
+
+def without_physics(grasps: GraspSet) -> GraspSet:
+    """``grasps`` without the ``success`` column and the attributes and extra columns of an earlier physics test."""
+    return replace(grasps, success=None,
+                   attrs={k: v for k, v in grasps.attrs.items() if not k.startswith(PHYSICS_PREFIX)},
+                   extra={k: v for k, v in grasps.extra.items() if not k.startswith(PHYSICS_PREFIX)})
+
+
 def validate_grasp_set(grasps: GraspSet, hand: RobotModel, obj: GraspObject, *,
                        options: ValidationOptions | None = None, workers: int | None = None,
                        progress: Callable[[int, int], None] | None = None) -> tuple[GraspSet, ValidationResult]:
@@ -325,6 +336,7 @@ def validate_grasp_sets(sets: Sequence[GraspSet], hand: RobotModel, obj: GraspOb
                              np.concatenate([g.rotation for g in sets]), np.concatenate([g.joints for g in sets]),
                              options=options, workers=workers, progress=progress)
     attrs = {
+        "sim_protocol": "synergrasp",
         "sim_friction": options.friction,
         "sim_condim": options.condim,
         "sim_gravity": options.gravity,
@@ -346,5 +358,6 @@ def validate_grasp_sets(sets: Sequence[GraspSet], hand: RobotModel, obj: GraspOb
         low = rows.stop
         part = ValidationResult(**{f.name: getattr(result, f.name)[rows] for f in fields(ValidationResult)
                                    if f.name != "seconds"}, seconds=result.seconds)
-        out.append((replace(grasps, success=part.success, attrs={**grasps.attrs, **attrs}), part))
+        fresh = without_physics(grasps)
+        out.append((replace(fresh, success=part.success, attrs={**fresh.attrs, **attrs}), part))
     return out
