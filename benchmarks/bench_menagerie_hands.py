@@ -1,10 +1,10 @@
 """Issue 13, item 6: hands as their makers ship them against the built-in Barrett, in the same run.
 
 For each hand and each of the issue's objects (a 7 cm sphere, a 5 x 20 cm cylinder, a 6 x 6 x 12 cm box), this runs
-``synergrasp generate`` (positions x orientations trials, all cores) and ``synergrasp validate`` twice (the default
-protocol, and ``--at-grasp --no-hold``), each in its own process, and prints one markdown row: feasible trials,
-feasible grasps held under each protocol, seconds per trial, and the peak resident memory of any one process
-(``wait4``'s ``ru_maxrss``: the command's process or its largest worker).
+``synergrasp generate`` (positions x orientations trials, all cores) and ``synergrasp validate`` once per protocol of
+:data:`PROTOCOLS`, each in its own process, and prints one markdown row: feasible trials, feasible grasps held under
+each protocol, seconds per trial of the generation, and the peak resident memory of any one process (``wait4``'s
+``ru_maxrss``: the command's process or its largest worker). ``--keep DIR`` keeps the grasp files.
 
     python benchmarks/bench_menagerie_hands.py --hand barrett --hand ../shared/ecosystem/hands/wonik_allegro/right_hand.xml
 """
@@ -25,6 +25,10 @@ import numpy as np
 OBJECTS = {"sphere 7 cm": "sphere:diameter=0.07", "cylinder 5 x 20 cm": "cylinder:diameter=0.05,height=0.2",
            "box 6 x 6 x 12 cm": "box:length=0.06,width=0.06,height=0.12"}
 
+PROTOCOLS = {"default": [], "--at-grasp --no-hold": ["--at-grasp", "--no-hold"],
+             "--protocol dexgraspbench": ["--protocol", "dexgraspbench"]}
+"""The ``validate`` flags of each protocol column."""
+
 
 def run(arguments: list[str]) -> tuple[float, float]:
     """Wall time [s] and peak resident memory [MB] of one ``synergrasp`` command (and its waited-for workers)."""
@@ -43,20 +47,24 @@ def main() -> None:
     parser.add_argument("--hand", action="append", required=True, help="hand name or MJCF path (repeat)")
     parser.add_argument("--positions", type=int, default=4)
     parser.add_argument("--orientations", type=int, default=10)
+    parser.add_argument("--keep", metavar="DIR", help="keep the grasp files in DIR (default: a temporary folder)")
     args = parser.parse_args()
-    print("| hand | object | feasible | held of feasible (default) | held of feasible (--at-grasp --no-hold) "
-          "| s per trial | peak MB |")
-    print("| --- | --- | --- | --- | --- | --- | --- |")
-    with tempfile.TemporaryDirectory() as folder:
+    print("| hand | object | feasible | " + " | ".join(f"held of feasible ({name})" for name in PROTOCOLS)
+          + " | s per trial | peak MB |")
+    print("| --- | --- | --- | " + " | ".join("---" for _ in PROTOCOLS) + " | --- | --- |")
+    with tempfile.TemporaryDirectory() as temporary:
+        folder = Path(args.keep or temporary)
+        folder.mkdir(parents=True, exist_ok=True)
         for hand in args.hand:
+            name = Path(hand).parent.name if "/" in hand else hand
             for label, spec in OBJECTS.items():
-                grasps = Path(folder) / "grasps.h5"
+                grasps = folder / f"{name}_{spec.split(':')[0]}.h5"
                 seconds, peak = run(["generate", "--hand", hand, "--object", spec, "--positions",
                                      str(args.positions), "--orientations", str(args.orientations), "--quiet",
                                      "--out", str(grasps)])
                 held = []
-                for extra in ([], ["--at-grasp", "--no-hold"]):
-                    copy = Path(folder) / "validated.h5"
+                for extra in PROTOCOLS.values():
+                    copy = folder / "validated.h5"
                     _, validate_peak = run(["validate", str(grasps), "--quiet", "--out", str(copy), *extra])
                     peak = max(peak, validate_peak)
                     with h5py.File(copy) as f:
@@ -64,9 +72,8 @@ def main() -> None:
                     held.append(f"{int((feasible & success).sum())}/{int(feasible.sum())}"
                                 f" ({100 * (feasible & success).sum() / max(feasible.sum(), 1):.0f} %)")
                 trials = len(feasible)
-                print(f"| {Path(hand).parent.name if '/' in hand else hand} | {label} | {int(feasible.sum())}/{trials}"
-                      f" ({100 * np.mean(feasible):.0f} %) | {held[0]} | {held[1]} | {seconds / trials:.2f} "
-                      f"| {peak:.0f} |", flush=True)
+                print(f"| {name} | {label} | {int(feasible.sum())}/{trials} ({100 * np.mean(feasible):.0f} %) | "
+                      + " | ".join(held) + f" | {seconds / trials:.2f} | {peak:.0f} |", flush=True)
 
 
 if __name__ == "__main__":
