@@ -19,8 +19,11 @@ ROTATION_TOLERANCE = 1e-6
 """Largest accepted deviation of a stored rotation from orthonormality (max |R^T R - I|) and from det = +1."""
 
 REQUIRED_COLUMNS = ("position", "rotation", "joints", "feasible", "epsilon", "volume", "penetration", "contacts")
+POSTURE_COLUMNS = ("pregrasp_position", "pregrasp_rotation", "pregrasp_joints", "squeeze_position",
+                   "squeeze_rotation", "squeeze_joints")
+"""The optional pregrasp and squeeze postures (root pose and joints each), all present or none."""
 OPTIONAL_COLUMNS = ("synergies", "init_position", "init_rotation", "iterations", "log_likelihood", "reached",
-                    "success")
+                    "success", *POSTURE_COLUMNS)
 RESERVED_NAMES = frozenset((*REQUIRED_COLUMNS, *OPTIONAL_COLUMNS, "joint_names"))
 
 # column -> (kind, trailing shape); kind "float" | "bool" | "int"; "nj" is the number of joints, None any size
@@ -40,10 +43,16 @@ _COLUMN_SPECS: dict[str, tuple[str, tuple[object, ...]]] = {
     "log_likelihood": ("float", ()),
     "reached": ("bool", ()),
     "success": ("bool", ()),
+    "pregrasp_position": ("float", (3,)),
+    "pregrasp_rotation": ("float", (3, 3)),
+    "pregrasp_joints": ("float", ("nj",)),
+    "squeeze_position": ("float", (3,)),
+    "squeeze_rotation": ("float", (3, 3)),
+    "squeeze_joints": ("float", ("nj",)),
 }
 _FINITE_COLUMNS = ("position", "rotation", "joints", "epsilon", "volume", "penetration", "init_position",
-                   "init_rotation")
-_ROTATION_COLUMNS = ("rotation", "init_rotation")
+                   "init_rotation", *POSTURE_COLUMNS)
+_ROTATION_COLUMNS = ("rotation", "init_rotation", "pregrasp_rotation", "squeeze_rotation")
 
 
 def _problem(name: str, expected: str, got: object) -> InvalidParameterError:
@@ -104,6 +113,9 @@ class GraspSet:
         log_likelihood: optional (N,) natural-log likelihood under a graspable-space model.
         reached: optional (N,) bool, synthesis reached the likelihood threshold.
         success: optional (N,) bool, physics validation (lift and shake) succeeded.
+        pregrasp_position, pregrasp_rotation, pregrasp_joints, squeeze_position, squeeze_rotation, squeeze_joints:
+            optional postures before and beyond the grasp (root pose in the object frame [m], joints [rad]), as
+            DexGraspBench's records carry them (its ``pregrasp_qpos`` and ``squeeze_qpos``); all six or none.
         extra: other optional columns by name, each an (N, ...) numeric or bool array.
         attrs: file attributes other than format, version, hand and object: tolerances (``friction``,
             ``cone_edges``, ``contact_tolerance``, ``penetration_tolerance``, ...), provenance. Values are str,
@@ -128,6 +140,12 @@ class GraspSet:
     log_likelihood: np.ndarray | None = None
     reached: np.ndarray | None = None
     success: np.ndarray | None = None
+    pregrasp_position: np.ndarray | None = None
+    pregrasp_rotation: np.ndarray | None = None
+    pregrasp_joints: np.ndarray | None = None
+    squeeze_position: np.ndarray | None = None
+    squeeze_rotation: np.ndarray | None = None
+    squeeze_joints: np.ndarray | None = None
     extra: Mapping[str, np.ndarray] = field(default_factory=dict)
     attrs: Mapping[str, Any] = field(default_factory=dict)
 
@@ -192,6 +210,10 @@ class GraspSet:
                     f"row {row} with max |R^T R - I| = {orthonormality[row]:.3g}, "
                     f"det = {np.linalg.det(array[row]):.6g}",
                 )
+        present = [name for name in POSTURE_COLUMNS if getattr(self, name) is not None]
+        if present and len(present) != len(POSTURE_COLUMNS):
+            raise _problem("pregrasp_* and squeeze_*", f"all of {', '.join(POSTURE_COLUMNS)} or none",
+                           f"only {', '.join(present)}")
         for name in ("penetration", "contacts"):
             negative = np.flatnonzero(getattr(self, name) < 0)
             if len(negative):

@@ -46,13 +46,15 @@ class Mesh(GraspObject):
     every point it can certify, which includes all points near the surface; elsewhere, far from it, at most
     :attr:`distance_error_bound` too large (see :mod:`synergrasp.objects.mesh_distance`).
     MuJoCo: one mesh geom if the mesh is convex, else one per CoACD convex piece (never the hull of a
-    non-convex mesh).
+    non-convex mesh), or one per given convex piece (``pieces``: vertices (V, 3) [m], faces (F, 3), each convex;
+    the decomposition an object ships with).
     """
 
     vertices: np.ndarray
     faces: np.ndarray
     source: str = "<arrays>"
     max_edge: float | None = None
+    pieces: tuple[tuple[np.ndarray, np.ndarray], ...] | None = field(default=None, repr=False)
     _solid: trimesh.Trimesh = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -173,10 +175,13 @@ class Mesh(GraspObject):
         return bool(self._solid.convex_hull.volume <= (1.0 + CONVEXITY_TOLERANCE) * self._solid.volume)
 
     def transformed(self, position: object = ORIGIN, quat: object = IDENTITY_QUAT) -> Mesh:
-        offset, rotation = check_pose(position, quat)
+        transform = homogeneous(*check_pose(position, quat))
         mesh = self._solid.copy()
-        mesh.apply_transform(homogeneous(offset, rotation))
-        return Mesh.from_trimesh(mesh, source=self.source, max_edge=self.max_edge)
+        mesh.apply_transform(transform)
+        pieces = None if self.pieces is None else tuple(
+            (v @ transform[:3, :3].T + transform[:3, 3], f) for v, f in self.pieces)
+        return Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces), source=self.source, max_edge=self.max_edge,
+                    pieces=pieces)
 
     def _build_trimesh(self) -> trimesh.Trimesh:
         return self._solid.copy()
@@ -184,7 +189,10 @@ class Mesh(GraspObject):
     # ---------------------------------------------------------------------------------------------- MuJoCo
     def convex_pieces(self, threshold: float | None = None) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
         """The convex pieces (vertices (V, 3) [m], faces (F, 3)) MuJoCo gets: the mesh itself if convex, else its
-        CoACD decomposition (``threshold`` defaults to :data:`~.decomposition.COACD_THRESHOLD`)."""
+        CoACD decomposition (``threshold`` defaults to :data:`~.decomposition.COACD_THRESHOLD`); the given
+        ``pieces`` if the mesh has them."""
+        if self.pieces is not None:
+            return self.pieces
         if self.is_convex:
             return ((self.vertices, self.faces),)
         options = {} if threshold is None else {"threshold": threshold}

@@ -7,9 +7,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from synergrasp.errors import NotFoundError
+import numpy as np
+
+from synergrasp.errors import InvalidParameterError, NotFoundError
 from synergrasp.objects.base import GraspObject
 from synergrasp.objects.flask import spray_flask
+from synergrasp.objects.folder import SCALE_SUFFIX, object_folder
 from synergrasp.objects.mesh import MESH_FORMATS, Mesh
 from synergrasp.objects.spec import FAMILIES, parse_spec
 
@@ -35,17 +38,34 @@ for _family in FAMILIES.values():
     )
 
 
+def _scaled(text: str) -> tuple[str, float]:
+    """``PATH?scale=S`` -> (PATH, S); any other text -> (text, 1)."""
+    if SCALE_SUFFIX not in text:
+        return text, 1.0
+    path, _, value = text.rpartition(SCALE_SUFFIX)
+    try:
+        scale = float(value)
+    except ValueError:
+        raise InvalidParameterError(f"The object scale must be a number. Got {value!r} in {text!r} instead.") from None
+    if not np.isfinite(scale) or scale <= 0:
+        raise InvalidParameterError(f"The object scale must be positive and finite. Got {value!r} instead.")
+    return path, scale
+
+
 def list_objects() -> tuple[ObjectInfo, ...]:
     """The built-in objects (their names are valid for :func:`get_object`), sorted by name."""
     return tuple(ObjectInfo(name, description) for name, (description, _) in sorted(_NAMED.items()))
 
 
+
+
 def get_object(name_or_spec: str | os.PathLike | GraspObject) -> GraspObject:
     """The object for a built-in name (:func:`list_objects`), a parametric spec (``sphere:diameter=0.06``,
-    ``cylinder:diameter=0.05,height=0.2``, ``box:length=0.1,width=0.05,height=0.15``), or a path to an OBJ, STL or
-    PLY mesh file (loaded in its own frame). A GraspObject is returned as is.
+    ``cylinder:diameter=0.05,height=0.2``, ``box:length=0.1,width=0.05,height=0.15``), a path to an OBJ, STL or
+    PLY mesh file (loaded in its own frame), or a DexGraspBench / DexGraspNet object folder (:func:`object_folder`);
+    a path may end in ``?scale=S`` (``scale`` multiplies its coordinates). A GraspObject is returned as is.
 
-    Raises NotFoundError (listing the names) for an unknown name, MeshError for a bad mesh file,
+    Raises NotFoundError (listing the names) for an unknown name, MeshError for a bad mesh file or folder,
     InvalidParameterError for a malformed spec.
     """
     if isinstance(name_or_spec, GraspObject):
@@ -55,8 +75,11 @@ def get_object(name_or_spec: str | os.PathLike | GraspObject) -> GraspObject:
     text = str(name_or_spec).strip()
     if text in _NAMED:
         return _NAMED[text][1]()
-    if Path(text).suffix.lower().lstrip(".") in MESH_FORMATS:
-        return Mesh.from_file(text)
+    path_text, scale = _scaled(text)
+    if Path(path_text).suffix.lower().lstrip(".") in MESH_FORMATS:
+        return Mesh.from_file(path_text, scale=scale)
+    if Path(path_text).is_dir():
+        return object_folder(path_text, scale=scale)
     if ":" in text:
         return parse_spec(text)  # NotFoundError names the families for an unknown one
     raise NotFoundError("object", text, [*_NAMED, *(f"{name}:..." for name in FAMILIES), "<mesh path .obj/.stl/.ply>"])

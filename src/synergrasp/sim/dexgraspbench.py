@@ -324,12 +324,24 @@ def benchmark_grasps(hand: RobotModel, obj: GraspObject, postures: GraspPostures
     return BenchmarkResult(seconds=time.perf_counter() - start, **merged)
 
 
+def with_postures(grasps: GraspSet, hand: RobotModel) -> tuple[GraspSet, bool]:
+    """``grasps`` with pregrasp and squeeze postures: its own (True) or derived (False: the grasp opened and closed
+    by :data:`~synergrasp.sim.options.BENCHMARK_SQUEEZE` in its closing coordinates, the root pose kept)."""
+    if grasps.pregrasp_position is not None:
+        return grasps, True
+    p = derived_postures(hand, grasps.position, grasps.rotation, grasps.joints,
+                         ExecutionOptions(retreat=0.0, opening=BENCHMARK_SQUEEZE, closing=BENCHMARK_SQUEEZE))
+    return replace(grasps, pregrasp_position=p.pregrasp_position, pregrasp_rotation=p.pregrasp_rotation,
+                   pregrasp_joints=p.pregrasp_joints, squeeze_position=p.squeeze_position,
+                   squeeze_rotation=p.squeeze_rotation, squeeze_joints=p.squeeze_joints), False
+
+
 def benchmark_grasp_set(grasps: GraspSet, hand: RobotModel, obj: GraspObject, *,
                         options: DexGraspBenchOptions | None = None, workers: int | None = None,
                         progress: Callable[[int, int], None] | None = None) -> tuple[GraspSet, BenchmarkResult]:
-    """:func:`benchmark_grasps` of every row of a grasp set, its pregrasp and squeeze derived (the grasp opened and
-    closed by :data:`~synergrasp.sim.options.BENCHMARK_SQUEEZE` in its closing coordinates, the root pose kept);
-    returns the set with its ``success`` column, the measures as extra columns ``sim_translation`` [m],
+    """:func:`benchmark_grasps` of every row of a grasp set, at its stored pregrasp and squeeze postures (a set read
+    from the benchmark's records has them) or at derived ones (the grasp opened and closed by
+    :data:`~synergrasp.sim.options.BENCHMARK_SQUEEZE` in its closing coordinates, the root pose kept); returns the set with its ``success`` column, the measures as extra columns ``sim_translation`` [m],
     ``sim_angle`` [deg], ``sim_penetration`` [m], ``sim_contacts``, and the settings in its attrs (an earlier
     physics test's are replaced)."""
     options = options or DexGraspBenchOptions()
@@ -338,13 +350,15 @@ def benchmark_grasp_set(grasps: GraspSet, hand: RobotModel, obj: GraspObject, *,
             f"The grasp set's joint names must be those of hand {hand.name!r} {hand.joint_names}. "
             f"Got {grasps.joint_names} instead."
         )
-    postures = derived_postures(hand, grasps.position, grasps.rotation, grasps.joints,
-                                ExecutionOptions(retreat=0.0, opening=BENCHMARK_SQUEEZE, closing=BENCHMARK_SQUEEZE))
+    posed, stored = with_postures(grasps, hand)
+    postures = GraspPostures(posed.pregrasp_position, posed.pregrasp_rotation, posed.pregrasp_joints,
+                             posed.position, posed.rotation, posed.joints, posed.squeeze_position,
+                             posed.squeeze_rotation, posed.squeeze_joints)
     result = benchmark_grasps(hand, obj, postures, options=options, workers=workers, progress=progress)
     fresh = without_physics(grasps)
     measures = {"sim_translation": result.translation, "sim_angle": result.angle,
                 "sim_penetration": result.penetration, "sim_contacts": result.contacts}
-    attrs = {**options.attrs(), "sim_postures": f"derived: grasp -+ {BENCHMARK_SQUEEZE:g} rad in the closing "
-                                                "coordinates"}
+    attrs = {**options.attrs(), "sim_postures": "stored" if stored else
+             f"derived: grasp -+ {BENCHMARK_SQUEEZE:g} rad in the closing coordinates"}
     return replace(fresh, success=result.success, extra={**fresh.extra, **measures},
                    attrs={**fresh.attrs, **attrs}), result

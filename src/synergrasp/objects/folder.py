@@ -1,0 +1,89 @@
+"""Objects as folders in the layout of DexGraspBench and DexGraspNet: the surface ``mesh/simplified.obj``, the convex
+decomposition MuJoCo collides ``urdf/meshes/convex_piece_*.obj`` and ``info/simplified.json`` (mass, density,
+scale), all in the object frame [m] (times a scale)."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from synergrasp.errors import MeshError
+from synergrasp.objects.base import GraspObject
+from synergrasp.objects.mesh import Mesh
+from synergrasp.objects.mujoco_geometry import GeomRecord
+from synergrasp.spatial import quat_to_matrix
+
+SCALE_SUFFIX = "?scale="
+"""A mesh path or object folder followed by ``?scale=S`` is scaled by S (the benchmarks' per-grasp object scales)."""
+
+FOLDER_DENSITY = 1000.0
+"""[kg/m^3] the density written in ``info/simplified.json`` (the benchmark rescales it to its own mass)."""
+
+
+def object_folder(folder: str | os.PathLike, *, scale: float = 1.0) -> Mesh:
+    """An object in the folder layout of DexGraspBench and DexGraspNet: its surface ``mesh/simplified.obj`` and its
+    convex decomposition ``urdf/meshes/*.obj`` (the pieces the benchmark collides in MuJoCo, used as they are),
+    both multiplied by ``scale``; the folder's frame is the object frame.
+
+    Raises MeshError naming the folder when a file is missing or a piece is not a mesh."""
+    import trimesh
+
+    root = Path(folder)
+    surface = root / "mesh" / "simplified.obj"
+    piece_files = sorted((root / "urdf" / "meshes").glob("*.obj"))
+    if not surface.is_file() or not piece_files:
+        raise MeshError(f"object folder {root} needs mesh/simplified.obj and urdf/meshes/*.obj (the DexGraspBench "
+                        "layout)")
+    pieces = []
+    for path in piece_files:
+        try:
+            piece = trimesh.load(path, file_type="obj", force="mesh", process=False)
+        except Exception as error:  # trimesh raises many kinds on malformed input
+            raise MeshError(f"cannot read convex piece {path}: {' '.join(str(error).split())}") from error
+        if not isinstance(piece, trimesh.Trimesh) or not len(piece.faces):
+            raise MeshError(f"convex piece {path} holds no triangles")
+        hull = piece.convex_hull
+        pieces.append((np.asarray(hull.vertices, dtype=np.float64) * scale, np.asarray(hull.faces, dtype=np.int64)))
+    mesh = Mesh.from_file(surface, scale=scale)
+    return Mesh(mesh.vertices, mesh.faces, source=f"{root}{SCALE_SUFFIX}{scale!r}", pieces=tuple(pieces))
+
+
+
+def _piece(record: GeomRecord):
+    """A triangle mesh of one MuJoCo geom of an object, in the object frame (primitives tessellated finely)."""
+    import trimesh
+
+    radius, half = record.size[0], record.size[1]
+    if record.type == "mesh":
+        mesh = trimesh.Trimesh(np.asarray(record.vertices), np.asarray(record.faces), process=False)
+    elif record.type == "sphere":
+        mesh = trimesh.creation.icosphere(subdivisions=4, radius=radius)
+    elif record.type == "cylinder":
+        mesh = trimesh.creation.cylinder(radius=radius, height=2 * half, sections=96)
+    elif record.type == "capsule":
+        mesh = trimesh.creation.capsule(height=2 * half, radius=radius, count=[48, 48])
+    else:
+        mesh = trimesh.creation.box(extents=2 * np.asarray(record.size))
+    transform = np.eye(4)
+    transform[:3, :3], transform[:3, 3] = quat_to_matrix(record.quat), record.pos
+    mesh.apply_transform(transform)
+    return mesh
+
+
+def write_object_folder(obj: GraspObject, folder: str | os.PathLike) -> Path:
+    """Write ``obj`` as an object folder: its surface, one convex piece per MuJoCo geom of it (primitives
+    tessellated) and ``info/simplified.json`` (scale 1, :data:`FOLDER_DENSITY`, the mass at that density)."""
+    root = Path(folder)
+    (root / "mesh").mkdir(parents=True, exist_ok=True)
+    (root / "urdf" / "meshes").mkdir(parents=True, exist_ok=True)
+    (root / "info").mkdir(parents=True, exist_ok=True)
+    surface = obj.to_trimesh()
+    surface.export(root / "mesh" / "simplified.obj")
+    for index, record in enumerate(obj.mujoco_geoms()):
+        _piece(record).export(root / "urdf" / "meshes" / f"convex_piece_{index:03d}.obj")
+    info = {"scale": 1.0, "density": FOLDER_DENSITY, "mass": FOLDER_DENSITY * float(surface.volume)}
+    (root / "info" / "simplified.json").write_text(json.dumps(info))
+    return root
