@@ -96,6 +96,25 @@ def assert_contact_sites_on_surfaces(xml_path, sidecar_path) -> None:
     assert np.all(dist[:, 2] < -8e-4)  # -z goes into it
 
 
+BARRETT_WRAP_ROTATION = np.column_stack([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
+"""Barrett root frame in the object frame of a wrap grasp: flexion axes along the object z, approach along +x."""
+
+
+def wrap_barrett(hand, obj, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """A Barrett wrap grasp of an upright cylinder of ``radius`` [m]: the palm 2 mm from it, the fingers closed onto
+    it (found on a static copy): root position (3,) [m] (rotation :data:`BARRETT_WRAP_ROTATION`) and joints."""
+    from synergrasp.sim.execute import execute_grasp
+    from synergrasp.sim.options import ExecutionOptions
+    from synergrasp.sim.scene import physics_scene
+
+    position = -BARRETT_WRAP_ROTATION @ np.array([0.0, 0.0, palm_height(hand) + radius + 0.002])
+    static = physics_scene(hand, obj, fixed_object=True)
+    closing = ExecutionOptions(retreat=0.0, opening=0.0, closing=float(hand.actuated_upper.max()))
+    joints = execute_grasp(static, mujoco.MjData(static.model), position, BARRETT_WRAP_ROTATION, np.zeros(hand.nj),
+                           closing).joints
+    return position, joints
+
+
 def palm_height(hand) -> float:
     """Height [m] of ``hand``'s palm site over its root origin along the root z axis, at the zero posture, read from
     the model (for the Barrett hand: the palm surface, with root z the approach axis)."""

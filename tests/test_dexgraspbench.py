@@ -18,13 +18,13 @@ from synergrasp.robots import load_robot
 from synergrasp.robots.hand_closing import closing_directions
 from synergrasp.sim.dexgraspbench import (BenchmarkTester, DexGraspBenchOptions, GraspPostures, _quaternion_angle,
                                           benchmark_grasps, derived_postures)
-from synergrasp.sim.execute import approach_direction, execute_grasp
+from synergrasp.sim.execute import approach_direction
 from synergrasp.sim.options import BENCHMARK_SQUEEZE, ExecutionOptions
-from synergrasp.sim.scene import physics_scene
 from synergrasp.spatial import axis_angle_matrix, matrix_to_quat, quat_multiply
+from model_checks import BARRETT_WRAP_ROTATION, wrap_barrett
 
 OBJECT = "cylinder:diameter=0.06,height=0.2"
-R_OBJECT_ROOT = np.column_stack([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
+R_OBJECT_ROOT = BARRETT_WRAP_ROTATION
 
 
 @pytest.fixture(scope="module")
@@ -32,11 +32,7 @@ def barrett_wrap():
     """The Barrett closed around the cylinder from 2 mm off its palm (found on a static copy), and the same grasp
     0.3 m out of reach along its approach axis."""
     hand, obj = load_robot("barrett"), get_object(OBJECT)
-    position = -R_OBJECT_ROOT @ np.array([0.0, 0.0, 0.0784 + 0.03 + 0.002])
-    static = physics_scene(hand, obj, fixed_object=True)
-    closing = ExecutionOptions(retreat=0.0, opening=0.0, closing=float(hand.actuated_upper.max()))
-    joints = execute_grasp(static, mujoco.MjData(static.model), position, R_OBJECT_ROOT, np.zeros(hand.nj),
-                           closing).joints
+    position, joints = wrap_barrett(hand, obj, 0.03)
     away = position - 0.3 * R_OBJECT_ROOT[:, 2]
     return hand, obj, np.stack([position, away]), np.stack([R_OBJECT_ROOT] * 2), np.stack([joints] * 2)
 

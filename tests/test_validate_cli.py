@@ -14,27 +14,22 @@ from synergrasp.grasp.record import GraspSet
 from synergrasp.io import read_grasps, write_grasps
 from synergrasp.objects import get_object
 from synergrasp.robots import load_robot
-from synergrasp.sim.execute import execute_grasp
 from synergrasp.sim.options import ExecutionOptions
 from synergrasp.sim.render import (BORDER, FAILURE_RGB, FRAME_AXIS_LENGTH, SUCCESS_RGB, GraspRenderer, draw_frames,
                                    frame_camera, render_grasp_grid, tile_images)
-from synergrasp.sim.scene import build_scene, physics_scene
+from synergrasp.sim.scene import build_scene
 
-from model_checks import USER_HAND
+from model_checks import BARRETT_WRAP_ROTATION, USER_HAND, wrap_barrett
 
 OBJECT = "cylinder:diameter=0.06,height=0.2"
-R_OBJECT_ROOT = np.column_stack([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
+R_OBJECT_ROOT = BARRETT_WRAP_ROTATION
 
 
 @pytest.fixture(scope="module")
 def grasp_file_rows():
     """A wrapping grasp, the same pose 0.3 m out of reach, and the wrapping grasp again; expected [T, F, T]."""
     hand, obj = load_robot("barrett"), get_object(OBJECT)
-    position = -R_OBJECT_ROOT @ np.array([0.0, 0.0, 0.0784 + 0.03 + 0.002])
-    static = physics_scene(hand, obj, fixed_object=True)
-    closing = ExecutionOptions(retreat=0.0, opening=0.0, closing=float(hand.actuated_upper.max()))
-    joints = execute_grasp(static, mujoco.MjData(static.model), position, R_OBJECT_ROOT, np.zeros(hand.nj),
-                           closing).joints
+    position, joints = wrap_barrett(hand, obj, 0.03)
     positions = np.stack([position, position - 0.3 * R_OBJECT_ROOT[:, 2], position])
     count = len(positions)
     return GraspSet(
