@@ -18,6 +18,8 @@ move the mocap and the servo targets linearly (slerp for the orientation) to the
 for 2 s, checking every 0.2 s. The grasp fails when the object is more than 5 cm or 15 degrees from its pose at the
 reset, or when the hand penetrates the object (or itself) deeper than 1 cm at the pregrasp; it stops at the first
 direction that fails. The angle is the benchmark's: ``2 arccos(w)`` of the relative quaternion ``q_end q_start^-1``.
+The pregrasp -> grasp -> squeeze run is the same before every direction, so it runs once and each direction starts
+from its saved end state (the same numbers as six runs; 3,200 steps instead of 4,200 for a grasp that holds).
 
 Our own grasps have one posture; :func:`derived_postures` makes the other two the way our default execution does
 (:class:`~synergrasp.sim.options.ExecutionOptions`): the pregrasp backed off ``retreat`` along the approach axis and
@@ -265,11 +267,16 @@ class BenchmarkTester:
             return False, np.inf, np.inf, start_penetration
         start = self._object_pose()
         force = o.acceleration * float(scene.model.body_mass[scene.object_body])
+        # The benchmark re-runs pregrasp -> grasp -> squeeze before every direction; that run is the same every time
+        # (the same start, the same targets, no force yet), so it is run once and its end state restored.
+        self._move(pregrasp, grasp)
+        self._move(grasp, squeeze)
+        model, kind = scene.model, mujoco.mjtState.mjSTATE_INTEGRATION
+        squeezed = np.empty(mujoco.mj_stateSize(model, kind))
+        mujoco.mj_getState(model, data, squeezed, kind)
         held, translation, angle = True, 0.0, 0.0
         for direction in FORCE_DIRECTIONS:
-            self._reset(*pregrasp)
-            self._move(pregrasp, grasp)
-            self._move(grasp, squeeze)
+            mujoco.mj_setState(model, data, squeezed, kind)
             data.xfrc_applied[scene.object_body, :3] = force * direction
             for _ in range(o.checks):
                 mujoco.mj_step(scene.model, data, nstep=o.check_steps)
