@@ -41,7 +41,6 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from synergrasp._validation import as_grasp_batch, check_int
-from synergrasp.errors import InvalidParameterError
 from synergrasp.grasp.record import GraspSet
 from synergrasp.objects.base import GraspObject
 from synergrasp.parallel import run_tasks
@@ -50,7 +49,7 @@ from synergrasp.robots.model import RobotModel
 from synergrasp.sim.execute import approach_direction
 from synergrasp.sim.options import BENCHMARK_SQUEEZE, ExecutionOptions
 from synergrasp.sim.scene import contacts_between, physics_scene
-from synergrasp.sim.validate import without_physics
+from synergrasp.sim.validate import check_joint_names, without_physics
 
 FORCE_DIRECTIONS = np.array([[-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0], [0, 0, -1], [0, 0, 1]], dtype=np.float64)
 """(6, 3) the benchmark's external force directions, in its order: -x, +x, -y, +y, -z, +z (world = object frame)."""
@@ -352,11 +351,7 @@ def benchmark_grasp_set(grasps: GraspSet, hand: RobotModel, obj: GraspObject, *,
     ``sim_angle`` [deg], ``sim_penetration`` [m], ``sim_contacts``, and the settings in its attrs (an earlier
     physics test's are replaced)."""
     options = options or DexGraspBenchOptions()
-    if tuple(grasps.joint_names) != tuple(hand.joint_names):
-        raise InvalidParameterError(
-            f"The grasp set's joint names must be those of hand {hand.name!r} {hand.joint_names}. "
-            f"Got {grasps.joint_names} instead."
-        )
+    check_joint_names(grasps, hand)
     posed, stored = with_postures(grasps, hand)
     postures = GraspPostures(posed.pregrasp_position, posed.pregrasp_rotation, posed.pregrasp_joints,
                              posed.position, posed.rotation, posed.joints, posed.squeeze_position,

@@ -296,6 +296,15 @@ PHYSICS_PREFIX = "sim_"
 """Prefix of the file attributes and extra columns a physics test writes (replaced by the next test's)."""
 
 
+def check_joint_names(grasps: GraspSet, hand: RobotModel) -> None:
+    """InvalidParameterError unless the set's joints are the hand's, in its order."""
+    if tuple(grasps.joint_names) != tuple(hand.joint_names):
+        raise InvalidParameterError(
+            f"The grasp set's joint names must be those of hand {hand.name!r} {hand.joint_names}. "
+            f"Got {grasps.joint_names} instead."
+        )
+
+
 def without_physics(grasps: GraspSet) -> GraspSet:
     """``grasps`` without the ``success`` column and the attributes and extra columns of an earlier physics test."""
     return replace(grasps, success=None,
@@ -325,11 +334,7 @@ def validate_grasp_sets(sets: Sequence[GraspSet], hand: RobotModel, obj: GraspOb
     The results' ``seconds`` is the whole run's."""
     options = options or ValidationOptions()
     for grasps in sets:
-        if tuple(grasps.joint_names) != tuple(hand.joint_names):
-            raise InvalidParameterError(
-                f"The grasp set's joint names must be those of hand {hand.name!r} {hand.joint_names}. "
-                f"Got {grasps.joint_names} instead."
-            )
+        check_joint_names(grasps, hand)
     if not sets:
         return []
     result = validate_grasps(hand, obj, np.concatenate([g.position for g in sets]),
