@@ -248,6 +248,17 @@ def test_space_arrays_round_trip():
         GraspableSpace.from_arrays({"threshold": 1.0})
 
 
+def test_the_bic_sweep_tries_no_more_gaussians_than_samples():
+    """Eight samples and the default sweep (up to 30): K runs 1..8, as the sweep of (1, 8) does."""
+    x = np.random.default_rng(5).normal(size=(8, 2))
+    default = GraspableSpace(scaling="none").fit(x)
+    explicit = GraspableSpace(component_range=(1, 8), scaling="none").fit(x)
+    np.testing.assert_array_equal(default.bic_paper_, explicit.bic_paper_)
+    assert len(default.bic_paper_) == 8
+    with pytest.raises(InvalidParameterError, match=r"'component_range\[0\]'"):
+        GraspableSpace(component_range=(9, 12)).fit(x)
+
+
 def test_space_parameter_errors():
     x = np.random.default_rng(13).normal(size=(50, 2))
     with pytest.raises(InvalidParameterError, match="'criterion'"):

@@ -45,7 +45,8 @@ class GraspableSpace(BaseEstimator):
     n_components:
         ``"auto"`` to choose K by BIC over ``component_range``, or a fixed K.
     component_range:
-        Inclusive (K_min, K_max) of the BIC sweep (paper 2 selects 19).
+        Inclusive (K_min, K_max) of the BIC sweep (paper 2 selects 19); K_max is lowered to the number of samples
+        when there are fewer (a small dataset, such as an imported one), K_min must not exceed it.
     criterion:
         ``"standard"``: BIC counting every free parameter (scikit-learn's ``GaussianMixture.bic``);
         ``"paper"``: paper 2's ``-2 ln L + K ln n``. Both curves are always computed and kept.
@@ -196,8 +197,8 @@ class GraspableSpace(BaseEstimator):
                     f"The 'component_range' parameter must be (K_min, K_max). Got {self.component_range!r} instead."
                 )
             low = check_int("component_range[0]", self.component_range[0], minimum=1, maximum=n_samples)
-            high = check_int("component_range[1]", self.component_range[1], minimum=low, maximum=n_samples)
-            return list(range(low, high + 1))
+            high = check_int("component_range[1]", self.component_range[1], minimum=low)
+            return list(range(low, min(high, n_samples) + 1))  # no more Gaussians than samples
         return [check_int("n_components", self.n_components, minimum=1, maximum=n_samples)]
 
     def _fit_counts(self, model_x: np.ndarray, counts: Sequence[int], fits: dict,
