@@ -179,3 +179,16 @@ def test_validate_at_grasp_starts_from_the_grasp_itself(tmp_path, capsys, grasp_
     validated = read_grasps(copy)
     assert validated.attrs["sim_retreat"] == 0.0 and validated.attrs["sim_opening"] == 0.0
     assert validated.success.tolist() == [True]
+
+
+def test_validate_protocol_lift_lifts_the_wrapped_cylinder_off_its_table(tmp_path, capsys, grasp_file_rows):
+    """--protocol lift: the cylinder stands free on a table under gravity; the wrap grasp closes on it and lifts it
+    10 cm, the same grasp out of reach leaves it standing (fails), and the settings are recorded."""
+    source, copy = tmp_path / "g.h5", tmp_path / "lift.h5"
+    write_grasps(source, grasp_file_rows.select([0, 1]))
+    assert main(["validate", str(source), "--out", str(copy), "--protocol", "lift", "--json"]) == 0
+    capsys.readouterr()
+    validated = read_grasps(copy)
+    assert validated.success.tolist() == [True, False]
+    assert validated.attrs["sim_protocol"] == "lift" and validated.attrs["sim_lift_height"] == 0.1
+    assert not validated.attrs["sim_hold_object"]  # nothing but the table holds it while the hand closes

@@ -52,7 +52,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         f"{defaults.execution.retreat:g} m along the approach, closing coordinates opened by "
                         f"{defaults.execution.opening:g} rad, then approach and close)")
     parser.add_argument("--protocol", choices=PROTOCOLS, default="synergrasp",
-                        help="'synergrasp': the test above (default); 'dexgraspbench': the DexGraspBench benchmark's "
+                        help="'synergrasp': the test above (default); 'lift': the object stands free on a table "
+                        "under gravity, the hand closes on it and lifts it 10 cm, then holds 1 s (--max-translation "
+                        "and --max-rotation apply, --test-time does not); 'dexgraspbench': the DexGraspBench benchmark's "
                         "(0.1 kg object, friction 0.6, no gravity, pregrasp -> grasp -> squeeze with the object free, "
                         "then a 1 N push along +-x, +-y, +-z for 2 s each; fails beyond 5 cm or 15 degrees; the "
                         "pregrasp and squeeze are the grasp opened and closed by "
@@ -74,8 +76,10 @@ def _options(args: argparse.Namespace):
         "max_translation": args.max_translation,
         "max_rotation": None if args.max_rotation is None else float(np.deg2rad(args.max_rotation)),
     }
+    lift = args.protocol == "lift"  # the object stands on the table, free: nothing holds it while the hand closes
     return ValidationOptions(**{name: value for name, value in given.items() if value is not None},
-                             execution=ExecutionOptions(hold_object=not args.no_hold,
+                             test="lift" if lift else "gravity",
+                             execution=ExecutionOptions(hold_object=not (args.no_hold or lift),
                                                         **({"retreat": 0.0, "opening": 0.0} if args.at_grasp else {})))
 
 

@@ -9,18 +9,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from synergrasp._validation import check_int, check_positive
+from synergrasp._validation import check_choice, check_int, check_positive
 from synergrasp.grasp.quality import DEFAULT_FRICTION  # the friction the exact checks assume is the one simulated
 
 __all__ = ["DEFAULT_CONDIM", "DEFAULT_DENSITY", "DEFAULT_FRICTION", "DEFAULT_NOSLIP_ITERATIONS", "DEFAULT_TIMESTEP",
-           "BENCHMARK_SQUEEZE", "ExecutionOptions", "PROTOCOLS", "ValidationOptions"]
+           "BENCHMARK_SQUEEZE", "ExecutionOptions", "PROTOCOLS", "TESTS", "ValidationOptions"]
 
 DEFAULT_DENSITY = 500.0
 """Object density of physics scenes [kg/m^3] (a light plastic or wood part: a 6 cm sphere weighs 57 g)."""
 
-PROTOCOLS = ("synergrasp", "dexgraspbench")
-"""The physics tests of ``validate``: ours (:mod:`synergrasp.sim.validate`) and the DexGraspBench benchmark's
-(:mod:`synergrasp.sim.dexgraspbench`)."""
+PROTOCOLS = ("synergrasp", "lift", "dexgraspbench")
+"""The physics tests of ``validate``: ours, gravity from 6 directions, and the table-top lift
+(:mod:`synergrasp.sim.validate`), and the DexGraspBench benchmark's (:mod:`synergrasp.sim.dexgraspbench`)."""
+
+TESTS = ("gravity", "lift")
+"""The tests of :class:`ValidationOptions` (its ``test``)."""
 
 BENCHMARK_SQUEEZE = 0.2
 """[rad] how far the pregrasp opens and the squeeze closes each closing coordinate of a grasp that has only its grasp
@@ -103,6 +106,11 @@ class ValidationOptions:
         stop_at_failure: skip the remaining directions once one fails (they count as not held).
         max_start_penetration: a grasp whose hand geoms penetrate the object deeper than this [m] at the grasp
             pose itself fails without being run (MuJoCo would trap or eject the object: no physical meaning).
+        test: ``"gravity"``: the 6-direction gravity test; ``"lift"``: the object stands on a table (a floor at
+            its lowest point, object z up, gravity -z throughout), the hand closes on it and lifts it by
+            ``lift_height`` (:meth:`~synergrasp.sim.validate.GraspTester.lift_test`; the benchmarks' table-top
+            test). Hold the object (``execution.hold_object``) only where a real one would be held.
+        lift_height: [m] the lift of the ``"lift"`` test.
         execution: how the grasp is executed before the test.
     """
 
@@ -118,9 +126,13 @@ class ValidationOptions:
     max_rotation: float = float(np.deg2rad(15.0))
     stop_at_failure: bool = True
     max_start_penetration: float = 0.005
+    test: str = "gravity"
+    lift_height: float = 0.1
     execution: ExecutionOptions = field(default_factory=ExecutionOptions)
 
     def __post_init__(self) -> None:
+        check_choice("test", self.test, TESTS)
+        check_positive("lift_height", self.lift_height)
         for name in ("gravity", "test_time", "check_interval", "max_translation", "max_rotation",
                      "max_start_penetration"):
             check_positive(name, getattr(self, name))

@@ -7,6 +7,11 @@ frame of the scene), the state is restored and gravity of ``gravity`` [m/s^2] al
 to the hand root stays within ``max_translation`` [m] and ``max_rotation`` [rad] of its pose after closing
 (checked every ``check_interval``). By default the test stops at the first direction that fails.
 
+The lift test (``ValidationOptions.test = "lift"``, ``validate --protocol lift``): the object stands on a table, a
+floor at its lowest point (object z up), under gravity -z from the start; the hand executes the grasp, then its
+mocap rises by ``lift_height`` in 0.6 s and holds 1 s; the grasp succeeds when the object's pose relative to the hand
+stays within the same tolerances throughout (:meth:`GraspTester.lift_test`).
+
 Physics defaults (:mod:`synergrasp.sim.options`, used by :mod:`synergrasp.sim.scene` and :mod:`synergrasp.sim.execute`):
 object density ``DEFAULT_DENSITY``, Coulomb friction ``DEFAULT_FRICTION`` (the one the exact checks assume) in every
 hand-object contact, condim ``DEFAULT_CONDIM`` (torsional friction), the object's
@@ -47,7 +52,8 @@ class ValidationResult:
 
     Attributes:
         success: (N,) bool, held in every gravity direction.
-        held: (N, 6) bool, held in each of :data:`GRAVITY_DIRECTIONS` (False where not tested after a failure).
+        held: (N, 6) bool, held in each of :data:`GRAVITY_DIRECTIONS` (False where not tested after a failure), or
+            (N, 1) for the lift test.
         translation_error: (N,) largest displacement of the object relative to the hand over the tested
             directions [m] (measured from the pose after closing).
         rotation_error: (N,) largest rotation of the object relative to the hand [rad].
@@ -100,12 +106,13 @@ class GraspTester:
 
     ``table``: the object stands on a table (a floor plane at its lowest point, object frame z up) under gravity
     (-z, during the execution as well): fingers closing below it meet the table, a push moves or tips it, and
-    :meth:`lift_test` is the test that fits.
+    :meth:`lift_test` is the test that fits (None: a table for the options' ``"lift"`` test).
     """
 
     def __init__(self, hand: RobotModel, obj: GraspObject, options: ValidationOptions | None = None, *,
-                 table: bool = False):
+                 table: bool | None = None):
         self.options = options or ValidationOptions()
+        table = self.options.test == "lift" if table is None else table
         o = self.options
         self.scene = physics_scene(hand, obj, friction=o.friction, density=o.density, mass=o.mass, condim=o.condim,
                                    noslip_iterations=o.noslip_iterations,
@@ -168,6 +175,13 @@ class GraspTester:
             held (the object's pose relative to the hand stayed within the tolerances of the options throughout),
             and the object's rise [m].
         """
+        held, rise, _, _ = self._lift(height, lift_time, hold_time)
+        return held, rise
+
+    def _lift(self, height: float, lift_time: float = 0.6, hold_time: float = 1.0
+              ) -> tuple[bool, float, float, float]:
+        """:meth:`lift_test`, and the largest translation [m] and rotation [rad] of the object relative to the
+        hand it saw."""
         model, data, o = self.scene.model, self.data, self.options
         reference = _relative_pose(self.scene, data)
         start = data.mocap_pos[self.scene.mocap].copy()
@@ -176,19 +190,20 @@ class GraspTester:
         lift_checks = max(1, int(np.ceil(lift_time / (steps * model.opt.timestep) - 1e-9)))
         checks = lift_checks + int(np.ceil(hold_time / (steps * model.opt.timestep) - 1e-9))
         model.opt.gravity[:] = (0.0, 0.0, -o.gravity)
-        held = True
+        held, worst = True, [0.0, 0.0]
         try:
             for k in range(checks):
                 fraction = min(1.0, (k + 1) / lift_checks)
                 data.mocap_pos[self.scene.mocap] = start + (0.0, 0.0, height * fraction)
                 mujoco.mj_step(model, data, nstep=steps)
                 translation, rotation = _pose_error(reference, _relative_pose(self.scene, data))
+                worst = [max(worst[0], translation), max(worst[1], rotation)]
                 if translation > o.max_translation or rotation > o.max_rotation:
                     held = False
                     break
         finally:
             model.opt.gravity[:] = 0.0
-        return held, float(data.xpos[self.scene.object_body, 2] - object_start)
+        return held, float(data.xpos[self.scene.object_body, 2] - object_start), worst[0], worst[1]
 
     def start_penetration(self, position: np.ndarray, rotation: np.ndarray, joints: np.ndarray) -> float:
         """Deepest hand-object penetration [m] (>= 0) with the hand exactly at the grasp pose."""
@@ -205,16 +220,26 @@ class GraspTester:
         """Execute and test one grasp.
 
         Returns:
-            execution, held (6,), translation error [m], rotation error [rad], start penetration [m]; a grasp
-            deeper than ``max_start_penetration`` is not run (held all False, errors infinite; its execution is
-            the grasp's own joints, no clutch released and the object at its start pose).
+            execution, held (6,) for the gravity test (one per direction) or (1,) for the lift, translation error
+            [m], rotation error [rad], start penetration [m]; a grasp deeper than ``max_start_penetration`` is not
+            run (held all False, errors infinite; its execution is the grasp's own joints, no clutch released and
+            the object at its start pose).
         """
         penetration = self.start_penetration(position, rotation, joints)
         if penetration > self.options.max_start_penetration:
             unrun = Execution(np.array(joints, dtype=np.float64), np.zeros(len(self.scene.switches), dtype=bool),
                               np.zeros(3), np.eye(3))
-            return unrun, np.zeros(len(GRAVITY_DIRECTIONS), dtype=bool), np.inf, np.inf, penetration
-        return (self.execute(position, rotation, joints, close=close), *self.gravity_test(), penetration)
+            return unrun, np.zeros(self.test_count, dtype=bool), np.inf, np.inf, penetration
+        execution = self.execute(position, rotation, joints, close=close)
+        if self.options.test == "lift":
+            held, _, translation, rotation_error = self._lift(self.options.lift_height)
+            return execution, np.array([held]), translation, rotation_error, penetration
+        return (execution, *self.gravity_test(), penetration)
+
+    @property
+    def test_count(self) -> int:
+        """Verdicts per grasp: 6 gravity directions, or 1 lift."""
+        return 1 if self.options.test == "lift" else len(GRAVITY_DIRECTIONS)
 
 
 # --- batches over processes ---------------------------------------------------------------------------------
@@ -223,7 +248,7 @@ def _run_rows(tester: GraspTester, position: np.ndarray, rotation: np.ndarray, j
               ) -> dict[str, np.ndarray]:
     rows = [tester.run(position[i], rotation[i], joints[i]) for i in range(len(position))]
     return {
-        "held": np.array([r[1] for r in rows], dtype=bool).reshape(len(rows), len(GRAVITY_DIRECTIONS)),
+        "held": np.array([r[1] for r in rows], dtype=bool).reshape(len(rows), tester.test_count),
         "translation_error": np.array([r[2] for r in rows]),
         "rotation_error": np.array([r[3] for r in rows]),
         "start_penetration": np.array([r[4] for r in rows]),
@@ -279,7 +304,7 @@ def validate_grasps(
     merged = {
         name: np.concatenate([part[name] for part in parts]) if parts else np.zeros((0, *shape), dtype=dtype)
         for name, shape, dtype in (
-            ("held", (len(GRAVITY_DIRECTIONS),), bool), ("translation_error", (), float),
+            ("held", (1 if options.test == "lift" else len(GRAVITY_DIRECTIONS),), bool), ("translation_error", (), float),
             ("rotation_error", (), float), ("start_penetration", (), float), ("joints", (hand.nj,), float), ("switched", (nswitch,), bool),
             ("object_position", (3,), float), ("object_rotation", (3, 3), float),
         )
@@ -341,7 +366,7 @@ def validate_grasp_sets(sets: Sequence[GraspSet], hand: RobotModel, obj: GraspOb
                              np.concatenate([g.rotation for g in sets]), np.concatenate([g.joints for g in sets]),
                              options=options, workers=workers, progress=progress)
     attrs = {
-        "sim_protocol": "synergrasp",
+        "sim_protocol": "lift" if options.test == "lift" else "synergrasp",
         "sim_friction": options.friction,
         "sim_condim": options.condim,
         "sim_gravity": options.gravity,
@@ -349,6 +374,7 @@ def validate_grasp_sets(sets: Sequence[GraspSet], hand: RobotModel, obj: GraspOb
         "sim_max_translation": options.max_translation,
         "sim_max_rotation": options.max_rotation,
         "sim_max_start_penetration": options.max_start_penetration,
+        **({"sim_lift_height": options.lift_height} if options.test == "lift" else {}),
         "sim_noslip_iterations": options.noslip_iterations,
         "sim_hold_object": options.execution.hold_object,
         "sim_retreat": options.execution.retreat,
