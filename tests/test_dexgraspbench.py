@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import synergrasp  # noqa: F401, I001 (first: it sets MUJOCO_GL=egl before MuJoCo loads, for offscreen renders)
 import json
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -16,8 +17,8 @@ from synergrasp.io import read_grasps, write_grasps
 from synergrasp.objects import get_object
 from synergrasp.robots import load_robot
 from synergrasp.robots.hand_closing import closing_directions
-from synergrasp.sim.dexgraspbench import (BenchmarkTester, DexGraspBenchOptions, GraspPostures, _quaternion_angle,
-                                          benchmark_grasps, derived_postures)
+from synergrasp.sim.dexgraspbench import (BenchmarkTester, DexGraspBenchOptions, _quaternion_angle, benchmark_grasps,
+                                          derived_postures)
 from synergrasp.sim.execute import approach_direction
 from synergrasp.sim.options import BENCHMARK_SQUEEZE, ExecutionOptions
 from synergrasp.spatial import axis_angle_matrix, matrix_to_quat, quat_multiply
@@ -35,6 +36,13 @@ def barrett_wrap():
     position, joints = wrap_barrett(hand, obj, 0.03)
     away = position - 0.3 * R_OBJECT_ROOT[:, 2]
     return hand, obj, np.stack([position, away]), np.stack([R_OBJECT_ROOT] * 2), np.stack([joints] * 2)
+
+
+def _grasp_set(hand, position, rotation, joints) -> GraspSet:
+    count = len(position)
+    return GraspSet(hand="barrett", object=OBJECT, joint_names=hand.joint_names, position=position,
+                    rotation=rotation, joints=joints, feasible=np.ones(count, bool), epsilon=np.zeros(count),
+                    volume=np.zeros(count), penetration=np.zeros(count), contacts=np.zeros(count, np.int64))
 
 
 def test_the_scene_has_the_benchmarks_numbers(barrett_wrap):
@@ -55,7 +63,7 @@ def test_the_scene_has_the_benchmarks_numbers(barrett_wrap):
 def test_derived_postures_open_and_close_the_closing_coordinates_about_the_grasp(barrett_wrap):
     hand, _, position, rotation, joints = barrett_wrap
     execution = ExecutionOptions(retreat=0.01, opening=0.1, closing=0.1)
-    postures = derived_postures(hand, position, rotation, joints, execution)
+    postures = derived_postures(hand, _grasp_set(hand, position, rotation, joints), execution)
     direction = closing_directions(hand)
     grasp = hand.actuated_from_joints(joints[0])
     np.testing.assert_allclose(hand.actuated_from_joints(postures.pregrasp_joints[0]),
@@ -69,7 +77,7 @@ def test_derived_postures_open_and_close_the_closing_coordinates_about_the_grasp
 
 def test_a_wrapping_grasp_holds_and_one_out_of_reach_fails(barrett_wrap):
     hand, obj, position, rotation, joints = barrett_wrap
-    postures = derived_postures(hand, position, rotation, joints,
+    postures = derived_postures(hand, _grasp_set(hand, position, rotation, joints),
                                 ExecutionOptions(retreat=0.0, opening=BENCHMARK_SQUEEZE, closing=BENCHMARK_SQUEEZE))
     result = benchmark_grasps(hand, obj, postures, workers=1)
     assert result.success.tolist() == [True, False]
@@ -81,8 +89,9 @@ def test_a_wrapping_grasp_holds_and_one_out_of_reach_fails(barrett_wrap):
 def test_a_hand_deep_in_the_object_at_the_pregrasp_fails_unrun(barrett_wrap):
     hand, obj, position, rotation, joints = barrett_wrap
     sunk = position[:1] + 0.02 * rotation[0][:, 2]  # 2 cm further along the approach: the palm inside
-    postures = GraspPostures(sunk, rotation[:1], joints[:1], sunk, rotation[:1], joints[:1], sunk, rotation[:1],
-                             joints[:1])
+    postures = replace(_grasp_set(hand, sunk, rotation[:1], joints[:1]), pregrasp_position=sunk,
+                       pregrasp_rotation=rotation[:1], pregrasp_joints=joints[:1], squeeze_position=sunk,
+                       squeeze_rotation=rotation[:1], squeeze_joints=joints[:1])
     held, translation, angle, depth = BenchmarkTester(hand, obj).run(postures, 0)
     assert not held and np.isinf(translation) and np.isinf(angle)
     assert depth > DexGraspBenchOptions().max_penetration
@@ -105,7 +114,8 @@ def test_the_rotation_angle_is_the_angle_of_the_relative_rotation(degrees):
 def test_two_worker_processes_give_the_same_verdicts(barrett_wrap):
     hand, obj, position, rotation, joints = barrett_wrap
     shifts = np.random.default_rng(0).uniform(-0.005, 0.005, (4, 3))
-    postures = derived_postures(hand, position[0] + shifts, np.stack([rotation[0]] * 4), np.stack([joints[0]] * 4))
+    postures = derived_postures(hand, _grasp_set(hand, position[0] + shifts, np.stack([rotation[0]] * 4),
+                                                 np.stack([joints[0]] * 4)))
     serial = benchmark_grasps(hand, obj, postures, workers=1, chunk=2)
     parallel = benchmark_grasps(hand, obj, postures, workers=2, chunk=2)
     np.testing.assert_array_equal(serial.success, parallel.success)
@@ -114,9 +124,7 @@ def test_two_worker_processes_give_the_same_verdicts(barrett_wrap):
 
 def test_validate_protocol_dexgraspbench_writes_verdicts_measures_and_settings(tmp_path, capsys, barrett_wrap):
     hand, _, position, rotation, joints = barrett_wrap
-    grasps = GraspSet(hand="barrett", object=OBJECT, joint_names=hand.joint_names, position=position,
-                      rotation=rotation, joints=joints, feasible=np.ones(2, bool), epsilon=np.zeros(2),
-                      volume=np.zeros(2), penetration=np.zeros(2), contacts=np.zeros(2, np.int64))
+    grasps = _grasp_set(hand, position, rotation, joints)
     source, ours, theirs = tmp_path / "g.h5", tmp_path / "ours.h5", tmp_path / "bench.h5"
     write_grasps(source, grasps)
     assert main(["validate", str(source), "--out", str(ours), "--json"]) == 0
@@ -133,9 +141,7 @@ def test_validate_protocol_dexgraspbench_writes_verdicts_measures_and_settings(t
 
 def test_validate_protocol_dexgraspbench_refuses_our_protocols_options(tmp_path, capsys, barrett_wrap):
     hand, _, position, rotation, joints = barrett_wrap
-    grasps = GraspSet(hand="barrett", object=OBJECT, joint_names=hand.joint_names, position=position[:1],
-                      rotation=rotation[:1], joints=joints[:1], feasible=np.ones(1, bool), epsilon=np.zeros(1),
-                      volume=np.zeros(1), penetration=np.zeros(1), contacts=np.zeros(1, np.int64))
+    grasps = _grasp_set(hand, position[:1], rotation[:1], joints[:1])
     path = tmp_path / "g.h5"
     write_grasps(path, grasps)
     assert main(["validate", str(path), "--protocol", "dexgraspbench", "--friction", "0.3"]) == 2

@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 
 from synergrasp.errors import MeshError
+from synergrasp.objects._frames import homogeneous
 from synergrasp.objects.base import GraspObject
 from synergrasp.objects.mesh import Mesh
 from synergrasp.objects.mujoco_geometry import GeomRecord
-from synergrasp.spatial import quat_to_matrix
 
 SCALE_SUFFIX = "?scale="
 """A mesh path or object folder followed by ``?scale=S`` is scaled by S (the benchmarks' per-grasp object scales)."""
@@ -67,9 +67,7 @@ def _piece(record: GeomRecord):
         mesh = trimesh.creation.capsule(height=2 * half, radius=radius, count=[48, 48])
     else:
         mesh = trimesh.creation.box(extents=2 * np.asarray(record.size))
-    transform = np.eye(4)
-    transform[:3, :3], transform[:3, 3] = quat_to_matrix(record.quat), record.pos
-    mesh.apply_transform(transform)
+    mesh.apply_transform(homogeneous(record.pos, record.quat))
     return mesh
 
 

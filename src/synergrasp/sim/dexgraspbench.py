@@ -11,7 +11,8 @@ with the same numbers:
 * the object a free body of 0.1 kg; the hand's root held by a weld (MuJoCo's default ``solref`` and ``solimp``) to a
   mocap body that moves it.
 
-One grasp: its *pregrasp*, *grasp* and *squeeze* postures (root pose and joints each, :class:`GraspPostures`). For
+One grasp: its *pregrasp*, *grasp* and *squeeze* postures (root pose and joints each, the posture columns of a
+:class:`~synergrasp.grasp.record.GraspSet`). For
 each of the 6 directions -x, +x, -y, +y, -z, +z (world = object frame): reset to the pregrasp (servo targets too);
 move the mocap and the servo targets linearly (slerp for the orientation) to the grasp in 10 increments of 10 steps
 (0.4 s), then to the squeeze the same way; push the object with a force of 10 m/s^2 x its mass along the direction
@@ -40,7 +41,8 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-from synergrasp._validation import as_grasp_batch, check_int
+from synergrasp._validation import check_int
+from synergrasp.errors import InvalidParameterError
 from synergrasp.grasp.record import GraspSet
 from synergrasp.objects.base import GraspObject
 from synergrasp.parallel import run_tasks
@@ -103,43 +105,19 @@ class DexGraspBenchOptions:
                 "sim_max_start_penetration": self.max_penetration}
 
 
-@dataclass(frozen=True)
-class GraspPostures:
-    """The three postures of N grasps: root pose ``T_object_root`` (position (N, 3) [m], rotation (N, 3, 3)) and
-    joints (N, nj) [rad] of the pregrasp, the grasp and the squeeze."""
-
-    pregrasp_position: np.ndarray
-    pregrasp_rotation: np.ndarray
-    pregrasp_joints: np.ndarray
-    position: np.ndarray
-    rotation: np.ndarray
-    joints: np.ndarray
-    squeeze_position: np.ndarray
-    squeeze_rotation: np.ndarray
-    squeeze_joints: np.ndarray
-
-    def __len__(self) -> int:
-        return len(self.position)
-
-    def rows(self, low: int, high: int) -> GraspPostures:
-        """Grasps ``low`` to ``high`` (exclusive)."""
-        return GraspPostures(**{name: value[low:high] for name, value in vars(self).items()})
-
-
-def derived_postures(hand: RobotModel, position: np.ndarray, rotation: np.ndarray, joints: np.ndarray,
-                     execution: ExecutionOptions | None = None) -> GraspPostures:
-    """Pregrasp and squeeze of grasps that have only their grasp posture, as our execution makes them (see the
-    module docstring): position (N, 3) [m], rotation (N, 3, 3), joints (N, nj) [rad]."""
+def derived_postures(hand: RobotModel, grasps: GraspSet, execution: ExecutionOptions | None = None) -> GraspSet:
+    """``grasps`` (which have only their grasp posture) with a pregrasp and a squeeze as our execution makes them
+    (see the module docstring): the pregrasp backed off ``retreat`` [m] along the approach axis and opened by
+    ``opening`` [rad], the squeeze ``closing`` [rad] past the grasp, at the grasp's root pose."""
     execution = execution or ExecutionOptions()
-    position, rotation, joints = as_grasp_batch(position, rotation, joints, hand.nj)
     direction = closing_directions(hand)
-    actuated = hand.actuated_from_joints(joints)
-    opened = hand.joints_from_actuated(hand.clip_actuated(actuated - execution.opening * direction))
-    squeezed = hand.joints_from_actuated(hand.clip_actuated(actuated + execution.closing * direction))
-    approach = np.einsum("nij,nj->ni", rotation, approach_direction(hand, joints))
-    return GraspPostures(pregrasp_position=position - execution.retreat * approach, pregrasp_rotation=rotation,
-                         pregrasp_joints=opened, position=position, rotation=rotation, joints=joints,
-                         squeeze_position=position, squeeze_rotation=rotation, squeeze_joints=squeezed)
+    actuated = hand.actuated_from_joints(grasps.joints)
+    approach = np.einsum("nij,nj->ni", grasps.rotation, approach_direction(hand, grasps.joints))
+    return replace(grasps, pregrasp_position=grasps.position - execution.retreat * approach,
+                   pregrasp_rotation=grasps.rotation,
+                   pregrasp_joints=hand.joints_from_actuated(hand.clip_actuated(actuated - execution.opening * direction)),
+                   squeeze_position=grasps.position, squeeze_rotation=grasps.rotation,
+                   squeeze_joints=hand.joints_from_actuated(hand.clip_actuated(actuated + execution.closing * direction)))
 
 
 @dataclass(frozen=True)
@@ -195,8 +173,6 @@ class BenchmarkTester:
         model.eq_solref[scene.weld] = defaults.geom_solref[0]  # MuJoCo's default (0.02, 1), the benchmark's weld
         model.eq_solimp[scene.weld] = defaults.geom_solimp[0]
         self.data = mujoco.MjData(model)
-        self._object_geoms = scene.object_geoms
-        self._hand_geoms = scene.hand_geoms
 
     def _reset(self, position: np.ndarray, rotation: np.ndarray, joints: np.ndarray) -> None:
         scene, data = self.scene, self.data
@@ -235,33 +211,32 @@ class BenchmarkTester:
         """Deepest hand-object penetration [m] and hand bodies within ``contact_distance`` of the object, with the
         hand at the grasp posture (the object's contact margin widened to ``contact_margin`` meanwhile)."""
         model, o = self.scene.model, self.options
-        model.geom_margin[self._object_geoms] = o.contact_margin
-        model.geom_gap[self._object_geoms] = o.contact_margin
+        model.geom_margin[self.scene.object_geoms] = o.contact_margin
+        model.geom_gap[self.scene.object_geoms] = o.contact_margin
         try:
             self._reset(position, rotation, joints)
             data = self.data
-            between = np.flatnonzero(contacts_between(data, self._hand_geoms, self._object_geoms))
+            between = np.flatnonzero(contacts_between(data, self.scene.hand_geoms, self.scene.object_geoms))
             distance = data.contact.dist[between]
             depth = float(max([0.0, *(-distance)]))
             pairs = data.contact.geom[between]
-            hand_side = np.where(np.isin(pairs[:, 0], self._hand_geoms), pairs[:, 0], pairs[:, 1])
+            hand_side = np.where(np.isin(pairs[:, 0], self.scene.hand_geoms), pairs[:, 0], pairs[:, 1])
             touching = set(model.geom_bodyid[hand_side[np.abs(distance) < o.contact_distance]].tolist())
         finally:
-            model.geom_margin[self._object_geoms] = 0.0
-            model.geom_gap[self._object_geoms] = 0.0
+            model.geom_margin[self.scene.object_geoms] = 0.0
+            model.geom_gap[self.scene.object_geoms] = 0.0
         return depth, len(touching)
 
-    def run(self, postures: GraspPostures, index: int) -> tuple[bool, float, float, float]:
-        """The verdict of grasp ``index`` of ``postures``: held, displacement [m], angle [deg], pregrasp
+    def run(self, grasps: GraspSet, index: int) -> tuple[bool, float, float, float]:
+        """The verdict of grasp ``index`` of ``grasps`` (with postures): held, displacement [m], angle [deg], pregrasp
         penetration [m] (a pregrasp deeper than ``max_penetration`` is not run: held False, infinite errors)."""
         o, scene, data = self.options, self.scene, self.data
-        pregrasp = (postures.pregrasp_position[index], postures.pregrasp_rotation[index],
-                    postures.pregrasp_joints[index])
-        grasp = (postures.position[index], postures.rotation[index], postures.joints[index])
-        squeeze = (postures.squeeze_position[index], postures.squeeze_rotation[index], postures.squeeze_joints[index])
+        pregrasp, grasp, squeeze = (tuple(getattr(grasps, f"{prefix}{part}")[index]
+                                          for part in ("position", "rotation", "joints"))
+                                    for prefix in ("pregrasp_", "", "squeeze_"))
         self._reset(*pregrasp)
-        start_penetration = max(self._deepest(self._hand_geoms, self._object_geoms),
-                                self._deepest(self._hand_geoms, self._hand_geoms))
+        start_penetration = max(self._deepest(self.scene.hand_geoms, self.scene.object_geoms),
+                                self._deepest(self.scene.hand_geoms, self.scene.hand_geoms))
         if start_penetration > o.max_penetration:
             return False, np.inf, np.inf, start_penetration
         start = self._object_pose()
@@ -291,10 +266,10 @@ class BenchmarkTester:
         return held, translation, angle, start_penetration
 
 
-def _run_rows(tester: BenchmarkTester, postures: GraspPostures) -> dict[str, np.ndarray]:
-    verdicts = [tester.run(postures, i) for i in range(len(postures))]
-    measures = [tester.measures_at_grasp(postures.position[i], postures.rotation[i], postures.joints[i])
-                for i in range(len(postures))]
+def _run_rows(tester: BenchmarkTester, grasps: GraspSet) -> dict[str, np.ndarray]:
+    verdicts = [tester.run(grasps, i) for i in range(len(grasps))]
+    measures = [tester.measures_at_grasp(grasps.position[i], grasps.rotation[i], grasps.joints[i])
+                for i in range(len(grasps))]
     return {
         "success": np.array([v[0] for v in verdicts], dtype=bool),
         "translation": np.array([v[1] for v in verdicts], dtype=np.float64),
@@ -305,14 +280,18 @@ def _run_rows(tester: BenchmarkTester, postures: GraspPostures) -> dict[str, np.
     }
 
 
-def benchmark_grasps(hand: RobotModel, obj: GraspObject, postures: GraspPostures, *,
+def benchmark_grasps(hand: RobotModel, obj: GraspObject, grasps: GraspSet, *,
                      options: DexGraspBenchOptions | None = None, workers: int | None = None, chunk: int = 4,
                      progress: Callable[[int, int], None] | None = None) -> BenchmarkResult:
-    """The benchmark's verdict and measures of every grasp of ``postures`` (one compiled scene per process;
+    """The benchmark's verdict and measures of every grasp of ``grasps``, at their pregrasp and squeeze postures
+    (InvalidParameterError without them; one compiled scene per process;
     ``workers`` > 1 splits the grasps over processes, ``chunk`` grasps per task)."""
     options = options or DexGraspBenchOptions()
     chunk = check_int("chunk", chunk, minimum=1)
-    total = len(postures)
+    if grasps.pregrasp_position is None:
+        raise InvalidParameterError("The grasps must have pregrasp and squeeze postures (derived_postures makes "
+                                    "them). Got a set without them instead.")
+    total = len(grasps)
     start = time.perf_counter()
     done = 0
 
@@ -322,7 +301,7 @@ def benchmark_grasps(hand: RobotModel, obj: GraspObject, postures: GraspPostures
         if progress is not None:
             progress(done, total)
 
-    parts = run_tasks(_run_rows, [(postures.rows(low, min(low + chunk, total)),) for low in range(0, total, chunk)],
+    parts = run_tasks(_run_rows, [(grasps.select(slice(low, low + chunk)),) for low in range(0, total, chunk)],
                       workers=workers, setup=BenchmarkTester, setup_args=(hand, obj, options), on_result=count)
     merged = {name: np.concatenate([part[name] for part in parts]) if parts else np.zeros(0, dtype=dtype)
               for name, dtype in (("success", bool), ("translation", float), ("angle", float),
@@ -335,11 +314,8 @@ def with_postures(grasps: GraspSet, hand: RobotModel) -> tuple[GraspSet, bool]:
     by :data:`~synergrasp.sim.options.BENCHMARK_SQUEEZE` in its closing coordinates, the root pose kept)."""
     if grasps.pregrasp_position is not None:
         return grasps, True
-    p = derived_postures(hand, grasps.position, grasps.rotation, grasps.joints,
-                         ExecutionOptions(retreat=0.0, opening=BENCHMARK_SQUEEZE, closing=BENCHMARK_SQUEEZE))
-    return replace(grasps, pregrasp_position=p.pregrasp_position, pregrasp_rotation=p.pregrasp_rotation,
-                   pregrasp_joints=p.pregrasp_joints, squeeze_position=p.squeeze_position,
-                   squeeze_rotation=p.squeeze_rotation, squeeze_joints=p.squeeze_joints), False
+    return derived_postures(hand, grasps, ExecutionOptions(retreat=0.0, opening=BENCHMARK_SQUEEZE,
+                                                           closing=BENCHMARK_SQUEEZE)), False
 
 
 def benchmark_grasp_set(grasps: GraspSet, hand: RobotModel, obj: GraspObject, *,
@@ -353,10 +329,7 @@ def benchmark_grasp_set(grasps: GraspSet, hand: RobotModel, obj: GraspObject, *,
     options = options or DexGraspBenchOptions()
     check_joint_names(grasps, hand)
     posed, stored = with_postures(grasps, hand)
-    postures = GraspPostures(posed.pregrasp_position, posed.pregrasp_rotation, posed.pregrasp_joints,
-                             posed.position, posed.rotation, posed.joints, posed.squeeze_position,
-                             posed.squeeze_rotation, posed.squeeze_joints)
-    result = benchmark_grasps(hand, obj, postures, options=options, workers=workers, progress=progress)
+    result = benchmark_grasps(hand, obj, posed, options=options, workers=workers, progress=progress)
     fresh = without_physics(grasps)
     measures = {"sim_translation": result.translation, "sim_angle": result.angle,
                 "sim_penetration": result.penetration, "sim_contacts": result.contacts}
