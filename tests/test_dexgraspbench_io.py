@@ -4,6 +4,7 @@ the hand's MJCF rest pose, object folders with their own convex pieces and a sca
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -61,6 +62,9 @@ def test_records_round_trip_to_1e9(tmp_path):
                  "squeeze_position", "squeeze_rotation", "squeeze_joints"):
         np.testing.assert_allclose(getattr(back, name), getattr(grasps, name), atol=1e-9, err_msg=name)
     assert back.object == f"{folder.resolve()}?scale=0.5"
+    # a shorter set written to the same folder leaves no record of the longer one behind
+    assert len(write_records(tmp_path / "graspdata", grasps.select([0]), hand, "assets/box_object", 0.5)) == 1
+    assert sorted(p.name for p in (tmp_path / "graspdata").iterdir()) == ["0.npy"]
 
 
 def test_a_record_is_the_pose_of_the_hands_mjcf_world_and_every_mjcf_joint(tmp_path):
@@ -150,3 +154,88 @@ def test_export_then_import_gives_the_same_grasps_and_derived_postures(tmp_path,
     imported, derived = read_grasps(back), with_postures(plain, hand)[0]
     for name in ("position", "rotation", "joints", "pregrasp_joints", "squeeze_joints", "pregrasp_position"):
         np.testing.assert_allclose(getattr(imported, name), getattr(derived, name), atol=1e-9, err_msg=name)
+
+
+POSED = ("position", "rotation", "joints", "pregrasp_position", "pregrasp_rotation", "pregrasp_joints",
+         "squeeze_position", "squeeze_rotation", "squeeze_joints")
+
+
+def test_a_benchmark_dataset_goes_in_through_validate_learn_and_synthesize_and_out_again(tmp_path, capsys):
+    """The whole exchange on one dataset in the benchmark's layout (records written by ``export`` from Barrett
+    grasps of a box, standing in for BODex output): import, validate --protocol dexgraspbench at its stored
+    postures, learn from the grasps that held, synthesize, export, import again."""
+    from synergrasp.graspable.files import model_from_data
+    from synergrasp.graspable.learning import learn_grasp_model
+    from synergrasp.io import read_model
+    from synergrasp.sim.dexgraspbench import benchmark_grasps, benchmark_postures
+
+    hand = load_robot("barrett")
+    call = lambda *argv: main([str(a) for a in argv])  # noqa: E731
+    generated = tmp_path / "generated.h5"
+    assert call("generate", "--hand", "barrett", "--object", "box:length=0.05,width=0.06,height=0.12",
+                "--positions", 1, "--orientations", 12, "--workers", 1, "--quiet", "--out", generated) == 0
+    source = read_grasps(generated)
+    for name in POSED:  # generate writes the postures the benchmark protocol runs
+        np.testing.assert_array_equal(getattr(source, name), getattr(benchmark_postures(hand, source), name))
+    assert call("export", generated, "--out", tmp_path / "dataset") == 0
+
+    # in: the records become a grasp file, postures and all, the object its folder
+    imported_path = tmp_path / "imported.h5"
+    assert call("import", tmp_path / "dataset" / "graspdata", "--hand", "barrett", "--quiet",
+                "--out", imported_path) == 0
+    imported = read_grasps(imported_path)
+    for name in POSED:
+        np.testing.assert_allclose(getattr(imported, name), getattr(source, name), atol=1e-9, err_msg=name)
+    obj = get_object(imported.object)
+
+    # validate: the file's verdicts are the protocol's on its stored postures
+    assert call("validate", imported_path, "--protocol", "dexgraspbench", "--workers", 1, "--quiet") == 0
+    validated = read_grasps(imported_path)
+    expected = benchmark_grasps(hand, obj, imported, workers=1)
+    np.testing.assert_array_equal(validated.success, expected.success)
+    np.testing.assert_allclose(validated.extra["sim_translation"], expected.translation)
+    assert validated.attrs["sim_postures"] == "stored" and 0 < expected.success.sum()
+
+    # learn from the grasps that held
+    model_path = tmp_path / "model.h5"
+    assert call("learn", imported_path, "--rows", "held", "--components", 2, "--workers", 1, "--quiet",
+                "--out", model_path) == 0
+    data = read_model(model_path)
+    assert data.attrs["training_grasps"] == int(validated.success.sum())
+    in_memory = learn_grasp_model(validated.select(validated.success), n_components=2, workers=1)
+    np.testing.assert_allclose(model_from_data(data).space_.means_, in_memory.space_.means_, atol=1e-10)
+
+    # synthesize: new grasps of the imported object, with the postures the benchmark will run
+    synth_path = tmp_path / "synth.h5"
+    assert call("synthesize", model_path, "--trials", 6, "--quiet", "--out", synth_path) == 0
+    synth = read_grasps(synth_path)
+    assert len(synth) == 6 and synth.object == imported.object
+    for name in POSED:
+        np.testing.assert_array_equal(getattr(synth, name), getattr(benchmark_postures(hand, synth), name))
+
+    # out: the synthesized grasps as records, and back to 1e-9
+    assert call("export", synth_path, "--out", tmp_path / "out") == 0
+    assert call("import", tmp_path / "out" / "graspdata", "--hand", "barrett", "--no-check",
+                "--out", tmp_path / "back.h5") == 0
+    back = read_grasps(tmp_path / "back.h5")
+    for name in POSED:
+        np.testing.assert_allclose(getattr(back, name), getattr(synth, name), atol=1e-9, err_msg=name)
+    capsys.readouterr()
+
+
+def test_learn_rows_held_needs_verdicts_and_rows_all_takes_every_row(tmp_path, capsys):
+    from synergrasp.graspable.learning import training_rows
+    from synergrasp.io import write_grasps
+
+    hand = load_robot("barrett")
+    grasps = replace(_grasps(hand, count=4), feasible=np.array([True, False, False, True]))
+    assert len(training_rows(grasps)) == 2 and len(training_rows(grasps, "all")) == 4
+    with pytest.raises(InvalidParameterError, match="physics verdicts"):
+        training_rows(grasps, "held")
+    held = replace(grasps, success=np.array([False, True, True, True]))
+    np.testing.assert_array_equal(training_rows(held, "held").position, grasps.position[1:])
+    with pytest.raises(InvalidParameterError, match="held rows to learn from. Got 0 of 4"):
+        training_rows(replace(held, success=np.zeros(4, bool)), "held")
+    write_grasps(tmp_path / "g.h5", grasps)
+    assert main(["learn", str(tmp_path / "g.h5"), "--rows", "held", "--out", str(tmp_path / "m.h5")]) == 2
+    assert "physics verdicts" in capsys.readouterr().err and not (tmp_path / "m.h5").exists()

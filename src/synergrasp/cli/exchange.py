@@ -108,6 +108,7 @@ def _hand_config(hand) -> str:
 
 
 def run_export(args: argparse.Namespace) -> int:
+    from synergrasp.atomic import atomic_open
     from synergrasp.io import read_grasps
     from synergrasp.io.dexgraspbench import write_records
     from synergrasp.objects import get_object
@@ -124,7 +125,8 @@ def run_export(args: argparse.Namespace) -> int:
     folder = write_object_folder(get_object(grasps.object), out / "objects" / name)
     posed, stored = with_postures(grasps, hand)
     paths = write_records(out / "graspdata" / name, posed, hand, str(folder.resolve()), 1.0)
-    (out / "hand.yaml").write_text(_hand_config(hand))
+    with atomic_open(out / "hand.yaml") as handle:
+        handle.write(_hand_config(hand))
     summary = {"folder": str(out), "records": len(paths), "object": str(folder), "postures":
                "stored" if stored else "derived"}
     if args.json:

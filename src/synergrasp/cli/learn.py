@@ -18,16 +18,17 @@ def _components(text: str) -> int | str:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from synergrasp.graspable.paper import DEFAULT_COMPONENT_RANGE, PAPER_SYNERGIES  # no scikit-learn: numbers only
+    from synergrasp.graspable.paper import (  # no scikit-learn: numbers only
+        DEFAULT_COMPONENT_RANGE, PAPER_SYNERGIES, TRAINING_ROWS)
 
     low, high = DEFAULT_COMPONENT_RANGE
     parser = subparsers.add_parser(
         "learn",
         help="learn synergies and a graspable space (GMM) from a grasp file",
         description="Fit PCA synergies of the finger joints and a GMM over (o1, o2, h, s) (paper 2, section III), "
-        "or the joint-space GMM + GMR baseline, to the feasible rows of a grasp file; K by BIC unless given.",
+        "or the joint-space GMM + GMR baseline, to the rows of a grasp file --rows chooses (default: feasible by our exact checks); K by BIC unless given.",
     )
-    parser.add_argument("grasps", metavar="GRASPS.h5", help="grasp file (from synergrasp generate)")
+    parser.add_argument("grasps", metavar="GRASPS.h5", help="grasp file (from synergrasp generate or import)")
     parser.add_argument("--method", choices=("synergy", "gmr"), default="synergy",
                         help="synergy: paper 2's model (default); gmr: GMM over joints + GMR baseline")
     parser.add_argument("--synergies", type=int, default=None, metavar="NS",
@@ -40,6 +41,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="BIC that chooses K: standard (every free parameter, default) or paper (-2 ln L + K ln n)")
     parser.add_argument("--search", choices=("grid", "coarse-to-fine"), default="grid",
                         help="grid fits every K (the whole BIC curve); coarse-to-fine about half of them")
+    parser.add_argument("--rows", choices=TRAINING_ROWS, default="feasible",
+                        help="rows to learn from: feasible by our exact checks (default), held in the file's last "
+                        "validate, or all (a dataset whose grasps are all good by its maker's word, e.g. imported "
+                        "BODex grasps)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the k-means initialization (default %(default)s)")
     parser.add_argument("--workers", type=int, default=None, help="processes of the BIC sweep (default: all cores)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -50,7 +55,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run_learn(args: argparse.Namespace) -> int:
     from synergrasp.graspable.files import model_to_data
-    from synergrasp.graspable.learning import learn_grasp_model, learn_summary
+    from synergrasp.graspable.learning import learn_grasp_model, learn_summary, training_rows
     from synergrasp.graspable.paper import DEFAULT_COMPONENT_RANGE, PAPER_SYNERGIES
     from synergrasp.io import read_grasps, write_model
 
@@ -72,11 +77,13 @@ def run_learn(args: argparse.Namespace) -> int:
             random_state=args.seed,
             workers=args.workers,
             progress=bar,
+            rows=args.rows,
         )
     summary = learn_summary(model)
-    training = int(grasps.feasible.sum())
+    training = len(training_rows(grasps, args.rows))
     data = model_to_data(model, hand=grasps.hand, object=grasps.object, joint_names=grasps.joint_names,
-                         attrs={"source": str(args.grasps), "training_grasps": training, "seed": args.seed})
+                         attrs={"source": str(args.grasps), "training_grasps": training, "training_rows": args.rows,
+                                "seed": args.seed})
     write_model(args.out, data)
     report = {"model": str(args.out), "training_grasps": training, **summary.as_dict()}
     if args.json:
@@ -85,7 +92,7 @@ def run_learn(args: argparse.Namespace) -> int:
     rows = [
         ("model", args.out),
         ("method", summary.method),
-        ("training grasps", f"{training} feasible of {len(grasps)}"),
+        ("training grasps", f"{training} {args.rows} of {len(grasps)}" if args.rows != "all" else str(training)),
         ("components K", f"{summary.n_components} (chosen by {summary.criterion})"),
     ]
     for criterion, count in summary.n_components_by_criterion.items():

@@ -56,8 +56,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "under gravity, the hand closes on it and lifts it 10 cm, then holds 1 s (--max-translation "
                         "and --max-rotation apply, --test-time does not); 'dexgraspbench': the DexGraspBench benchmark's "
                         "(0.1 kg object, friction 0.6, no gravity, pregrasp -> grasp -> squeeze with the object free, "
-                        "then a 1 N push along +-x, +-y, +-z for 2 s each; fails beyond 5 cm or 15 degrees; the "
-                        "pregrasp and squeeze are the grasp opened and closed by "
+                        "then a 1 N push along +-x, +-y, +-z for 2 s each; fails beyond 5 cm or 15 degrees; at the "
+                        "file's pregrasp and squeeze postures, or without them the grasp opened and closed by "
                         f"{BENCHMARK_SQUEEZE:g} rad in its closing coordinates); it writes the "
                         "benchmark's measures as columns sim_translation [m], sim_angle [deg], sim_penetration [m] "
                         "and sim_contacts. The synergrasp protocol's options do not apply to it")

@@ -29,6 +29,7 @@ from synergrasp.grasp.contacts import GraspEvaluation, SignedDistanceObject, Tol
 from synergrasp.grasp.record import GraspSet
 from synergrasp.parallel import run_tasks
 from synergrasp.robots.model import RobotModel, load_robot
+from synergrasp.sim.dexgraspbench import benchmark_postures
 from synergrasp.spatial import matrix_exp
 
 CHUNK_SIZE = 160
@@ -98,7 +99,9 @@ def _solve_chunk(state: tuple[GraspProblem, SignedDistanceObject, Trials, int, i
 
 
 def _rows(hand: RobotModel, hand_name: str, object_name: str, columns: dict[str, np.ndarray], attrs: dict) -> GraspSet:
-    return GraspSet(hand=hand_name, object=object_name, joint_names=hand.joint_names, attrs=attrs, **columns)
+    """The rows of a grasp file, with the pregrasp and squeeze postures the benchmark protocol runs."""
+    return benchmark_postures(hand, GraspSet(hand=hand_name, object=object_name, joint_names=hand.joint_names,
+                                             attrs=attrs, **columns))
 
 
 def generate_grasps(

@@ -49,6 +49,7 @@ from synergrasp.progress import ProgressCallback
 from synergrasp.robots.hand_closing import open_hand
 from synergrasp.robots.kinematics import site_poses
 from synergrasp.robots.model import RobotModel
+from synergrasp.sim.dexgraspbench import benchmark_postures
 from synergrasp.spatial import matrix_exp, rotation_angle
 
 DEFAULT_LATERAL_SHIFTS = (0.01, 0.02)
@@ -316,7 +317,8 @@ def refine_grasp_set(grasps: GraspSet, hand: RobotModel, obj: SignedDistanceObje
     The preshape's pose and posture are kept as the extra columns :data:`PRESHAPE_COLUMNS`, the distances as
     :data:`REFINE_COLUMNS`; every other column (the synthesis ones: ``log_likelihood``, ``reached``,
     ``iterations``, ``init_*``, ``synergies``) stays the preshape's. ``attrs["refined"]`` is set and the distances'
-    summary goes into ``refine_*`` attrs. ``options`` go to :func:`refine_grasps`.
+    summary goes into ``refine_*`` attrs. The pregrasp and squeeze postures are made anew about the refined grasps
+    (:func:`~synergrasp.sim.dexgraspbench.benchmark_postures`). ``options`` go to :func:`refine_grasps`.
     """
     if tuple(grasps.joint_names) != tuple(hand.joint_names):
         raise InvalidParameterError(
@@ -335,9 +337,9 @@ def refine_grasp_set(grasps: GraspSet, hand: RobotModel, obj: SignedDistanceObje
         "refine_roll": refined.roll,
     }
     attrs = {**grasps.attrs, "refined": True, **{f"refine_{k}": v for k, v in refined.summary().items()}}
-    updated = dataclasses.replace(
+    updated = benchmark_postures(hand, dataclasses.replace(
         grasps, position=refined.position, rotation=refined.rotation, joints=refined.joints,
         feasible=refined.feasible, epsilon=refined.epsilon, volume=refined.volume, penetration=refined.penetration,
         contacts=refined.contacts, success=None, extra=extra, attrs=attrs,
-    )
+    ))
     return updated, refined

@@ -11,10 +11,24 @@ from synergrasp._validation import check_choice, check_int
 from synergrasp.errors import InvalidParameterError
 from synergrasp.grasp.record import GraspSet
 from synergrasp.graspable.model import METHODS, SYNERGY_METHOD, GMRGraspModel, GraspModel, SynergyGraspModel
-from synergrasp.graspable.paper import DEFAULT_COMPONENT_RANGE, PAPER_SYNERGIES
+from synergrasp.graspable.paper import DEFAULT_COMPONENT_RANGE, PAPER_SYNERGIES, TRAINING_ROWS
 from synergrasp.graspable.space import CRITERIA, SEARCHES, GraspableSpace
 from synergrasp.progress import ProgressCallback
 from synergrasp.synergy import SynergyBasis
+
+def training_rows(grasps: GraspSet, rows: str = "feasible") -> GraspSet:
+    """The rows of ``grasps`` a model learns from (:data:`TRAINING_ROWS`); InvalidParameterError when there are none,
+    or for ``"held"`` when the set has no physics verdicts."""
+    check_choice("rows", rows, TRAINING_ROWS)
+    if rows == "held" and grasps.success is None:
+        raise InvalidParameterError("The grasp set must have physics verdicts (run synergrasp validate) to learn from "
+                                    "its held rows. Got a set without a 'success' column instead.")
+    mask = {"feasible": grasps.feasible, "held": grasps.success}.get(rows, slice(None))
+    chosen = grasps.select(mask)
+    if len(chosen) == 0:
+        raise InvalidParameterError(f"The grasp set must have {rows} rows to learn from. Got 0 of {len(grasps)} "
+                                    "instead.")
+    return chosen
 
 
 def learn_grasp_model(
@@ -29,31 +43,29 @@ def learn_grasp_model(
     random_state: int | None = 0,
     workers: int | None = None,
     progress: ProgressCallback | None = None,
+    rows: str = "feasible",
 ) -> GraspModel:
     """Fit paper 2's model (``method="synergy"``) or the GMM + GMR baseline (``"gmr"``) to the feasible grasps.
 
-    grasps: the grasp set; only rows with ``feasible`` True are used (hand poses in the object frame).
+    grasps: the grasp set (hand poses in the object frame); only its ``rows`` are used (:func:`training_rows`:
+    ``"feasible"`` by our exact checks, the default; ``"held"`` in its last physics test; ``"all"``).
     n_synergies: synergies kept (synergy method only). n_components: ``"auto"`` (BIC over ``component_range``,
     inclusive) or a fixed K. criterion: ``"standard"`` or ``"paper"`` BIC (both curves are computed).
     workers: processes of the BIC sweep (None: all cores). progress: ``progress(done, total)`` after each mixture of
     the BIC sweep.
-    Raises :class:`InvalidParameterError` when no row is feasible.
+    Raises :class:`InvalidParameterError` when there are no such rows.
     """
     check_choice("method", method, METHODS)
     check_choice("criterion", criterion, CRITERIA)
     check_choice("search", search, SEARCHES)
-    feasible = grasps.select(grasps.feasible)
-    if len(feasible) == 0:
-        raise InvalidParameterError(
-            f"The grasp set must have feasible rows to learn from. Got 0 of {len(grasps)} rows feasible instead."
-        )
+    training = training_rows(grasps, rows)
     space = GraspableSpace(n_components=n_components, component_range=tuple(component_range), criterion=criterion,
                            search=search, random_state=random_state, workers=workers)
     if method == SYNERGY_METHOD:
         synergies = SynergyBasis(n_synergies=check_int("n_synergies", n_synergies, minimum=1))
         return SynergyGraspModel(synergies=synergies, space=space).fit(
-            feasible.position, feasible.rotation, feasible.joints, progress=progress)
-    return GMRGraspModel(space=space).fit(feasible.position, feasible.rotation, feasible.joints,
+            training.position, training.rotation, training.joints, progress=progress)
+    return GMRGraspModel(space=space).fit(training.position, training.rotation, training.joints,
                                           joint_names=grasps.joint_names, progress=progress)
 
 

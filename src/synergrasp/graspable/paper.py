@@ -9,3 +9,8 @@ PAPER_TRIALS = 100
 """Synthesis trials."""
 PAPER_START_RADIUS = 0.4
 """[m] radius of the ball around the object centre the synthesis starts are drawn in."""
+
+TRAINING_ROWS = ("feasible", "held", "all")
+"""Which rows of a grasp set a model learns from (the first is the default): those our exact checks call feasible,
+those that held in the set's last physics test (its ``success`` column: ``validate``, any protocol), or every row
+(a dataset whose grasps are all good by its maker's word, e.g. BODex output)."""

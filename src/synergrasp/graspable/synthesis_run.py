@@ -27,6 +27,7 @@ from synergrasp.graspable.protocol import initial_poses
 from synergrasp.graspable.synthesis import SynthesisOptions, SynthesisResult
 from synergrasp.robots.kinematics import site_poses
 from synergrasp.robots.model import RobotModel
+from synergrasp.sim.dexgraspbench import benchmark_postures
 
 CHECK_CHUNK = 64  # grasps per call of the exact checks (progress granularity)
 
@@ -148,7 +149,7 @@ def synthesize_grasps(
         "synthesis_time_s": elapsed,
     }
     attrs.update(model.synthesis_attrs(options))
-    grasps = GraspSet(
+    grasps = benchmark_postures(hand, GraspSet(
         hand=hand_name,
         object=object_name,
         joint_names=hand.joint_names,
@@ -164,7 +165,7 @@ def synthesize_grasps(
         reached=result.reached,
         extra=extra,
         attrs=attrs,
-    )
+    ))
     run = SynthesisRun(result=result, grasps=grasps, time_per_trial_ms=attrs[TIME_PER_TRIAL_ATTR])
     return refine_run(run, hand, obj, tolerances=tolerances, **dict(refine_options or {})) if refine else run
 

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from synergrasp.atomic import atomic_path
 from synergrasp.errors import FileFormatError, InvalidParameterError
 from synergrasp.grasp.record import GraspSet
 from synergrasp.robots.model import RobotModel
@@ -147,7 +148,8 @@ def read_records(paths: Sequence[str | os.PathLike], hand: RobotModel, hand_spec
 def write_records(folder: str | os.PathLike, grasps: GraspSet, hand: RobotModel, obj_path: str, obj_scale: float,
                   ) -> list[Path]:
     """One record ``<folder>/<row>.npy`` per grasp, with its pregrasp and squeeze postures (the set must have them),
-    the object at the world origin; returns the paths. Inverse of :func:`read_records`."""
+    the object at the world origin; returns the paths. Inverse of :func:`read_records`. Each record is written
+    atomically; numbered records of an earlier, longer set in the folder are removed."""
     if grasps.pregrasp_position is None:
         raise InvalidParameterError("The grasp set must have pregrasp and squeeze postures to be written as "
                                     "DexGraspBench records. Got a set without them instead.")
@@ -171,6 +173,10 @@ def write_records(folder: str | os.PathLike, grasps: GraspSet, hand: RobotModel,
             qpos[7 + ours] = joints
             record[f"{name}_qpos"] = qpos
         path = folder / f"{row}.npy"
-        np.save(path, record, allow_pickle=True)
+        with atomic_path(path) as temporary:
+            np.save(temporary, record, allow_pickle=True)
         paths.append(path)
+    for stale in folder.glob("*.npy"):  # the records of an earlier, longer export
+        if stale.stem.isdigit() and int(stale.stem) >= len(grasps):
+            stale.unlink()
     return paths

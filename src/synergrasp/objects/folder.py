@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from synergrasp.atomic import atomic_open, atomic_path
 from synergrasp.errors import MeshError
 from synergrasp.objects._frames import homogeneous
 from synergrasp.objects.base import GraspObject
@@ -73,15 +74,24 @@ def _piece(record: GeomRecord):
 
 def write_object_folder(obj: GraspObject, folder: str | os.PathLike) -> Path:
     """Write ``obj`` as an object folder: its surface, one convex piece per MuJoCo geom of it (primitives
-    tessellated) and ``info/simplified.json`` (scale 1, :data:`FOLDER_DENSITY`, the mass at that density)."""
+    tessellated) and ``info/simplified.json`` (scale 1, :data:`FOLDER_DENSITY`, the mass at that density). Every
+    file is written atomically; convex pieces of an earlier object in the folder are removed."""
     root = Path(folder)
-    (root / "mesh").mkdir(parents=True, exist_ok=True)
-    (root / "urdf" / "meshes").mkdir(parents=True, exist_ok=True)
-    (root / "info").mkdir(parents=True, exist_ok=True)
+    pieces = root / "urdf" / "meshes"
+    for part in (root / "mesh", pieces, root / "info"):
+        part.mkdir(parents=True, exist_ok=True)
     surface = obj.to_trimesh()
-    surface.export(root / "mesh" / "simplified.obj")
+    with atomic_path(root / "mesh" / "simplified.obj") as temporary:
+        surface.export(temporary)
+    written = set()
     for index, record in enumerate(obj.mujoco_geoms()):
-        _piece(record).export(root / "urdf" / "meshes" / f"convex_piece_{index:03d}.obj")
+        written.add(name := f"convex_piece_{index:03d}.obj")
+        with atomic_path(pieces / name) as temporary:
+            _piece(record).export(temporary)
+    for stale in pieces.glob("convex_piece_*.obj"):
+        if stale.name not in written:
+            stale.unlink()
     info = {"scale": 1.0, "density": FOLDER_DENSITY, "mass": FOLDER_DENSITY * float(surface.volume)}
-    (root / "info" / "simplified.json").write_text(json.dumps(info))
+    with atomic_open(root / "info" / "simplified.json") as handle:
+        handle.write(json.dumps(info))
     return root

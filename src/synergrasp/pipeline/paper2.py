@@ -20,7 +20,7 @@ from synergrasp.errors import FileFormatError
 from synergrasp.generate import generate_grasps
 from synergrasp.generate.engine import DEFAULT_RESTARTS
 from synergrasp.grasp.contacts import Tolerances
-from synergrasp.grasp.record import GraspSet
+from synergrasp.grasp.record import POSTURE_COLUMNS, GraspSet
 from synergrasp.graspable.files import model_from_data, model_to_data
 from synergrasp.graspable.learning import learn_grasp_model, learn_summary
 from synergrasp.graspable.model import GMR_METHOD
@@ -159,9 +159,10 @@ def _synthesize(path: Path, model, hand, obj, s: Paper2Settings, log: Console, l
 
 
 def _preshapes(grasps: GraspSet) -> GraspSet:
-    """The synthesized preshapes of a refined set, as a grasp set of their own (for their physics test)."""
+    """The synthesized preshapes of a refined set, as a grasp set of their own (for their physics test; without the
+    refined grasps' pregrasp and squeeze postures)."""
     return replace(grasps, position=grasps.extra["preshape_position"], rotation=grasps.extra["preshape_rotation"],
-                   joints=grasps.extra["preshape_joints"], success=None)
+                   joints=grasps.extra["preshape_joints"], success=None, **dict.fromkeys(POSTURE_COLUMNS))
 
 
 def _physics(out: Path, grasps: GraspSet, synth: GraspSet, gmr_synth: GraspSet, hand, obj, s: Paper2Settings,

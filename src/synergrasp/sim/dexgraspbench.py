@@ -309,13 +309,19 @@ def benchmark_grasps(hand: RobotModel, obj: GraspObject, grasps: GraspSet, *,
     return BenchmarkResult(seconds=time.perf_counter() - start, **merged)
 
 
+def benchmark_postures(hand: RobotModel, grasps: GraspSet) -> GraspSet:
+    """``grasps`` with the pregrasp and squeeze postures we give the benchmark (replacing any it had): the grasp
+    opened and closed by :data:`~synergrasp.sim.options.BENCHMARK_SQUEEZE` [rad] in its closing coordinates, the
+    root pose kept. ``generate`` and ``synthesize`` write these, and ``export`` hands them to the benchmark."""
+    return derived_postures(hand, grasps, ExecutionOptions(retreat=0.0, opening=BENCHMARK_SQUEEZE,
+                                                           closing=BENCHMARK_SQUEEZE))
+
+
 def with_postures(grasps: GraspSet, hand: RobotModel) -> tuple[GraspSet, bool]:
-    """``grasps`` with pregrasp and squeeze postures: its own (True) or derived (False: the grasp opened and closed
-    by :data:`~synergrasp.sim.options.BENCHMARK_SQUEEZE` in its closing coordinates, the root pose kept)."""
+    """``grasps`` with pregrasp and squeeze postures: its own (True) or :func:`benchmark_postures` (False)."""
     if grasps.pregrasp_position is not None:
         return grasps, True
-    return derived_postures(hand, grasps, ExecutionOptions(retreat=0.0, opening=BENCHMARK_SQUEEZE,
-                                                           closing=BENCHMARK_SQUEEZE)), False
+    return benchmark_postures(hand, grasps), False
 
 
 def benchmark_grasp_set(grasps: GraspSet, hand: RobotModel, obj: GraspObject, *,
