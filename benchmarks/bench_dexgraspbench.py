@@ -9,7 +9,8 @@ import every folder of records there (``synergrasp import``) with ``--hand-xml``
 meshes found) and validate each file in one process.
 
     python benchmarks/bench_dexgraspbench.py --peer-python /tmp/dgb_peer/venv/bin/python \\
-        --peer-repo /tmp/dgb_peer/repo --exp example --hand shadow --hand-xml /tmp/s26/dgbhand/right_hand.xml
+        --peer-repo /tmp/dgb_peer/repo --exp example --hand shadow --hand-xml /tmp/s26/dgbhand/right_hand.xml \\
+        --repeats 5
 """
 
 from __future__ import annotations
@@ -42,22 +43,35 @@ def main() -> None:
     parser.add_argument("--exp", default="example")
     parser.add_argument("--hand", default="shadow")
     parser.add_argument("--hand-xml", required=True, help="the benchmark's hand XML with its meshes found")
+    parser.add_argument("--repeats", type=int, default=3, help="alternating runs of each (default %(default)s)")
     args = parser.parse_args()
     repo = Path(args.peer_repo)
     save = repo / "output" / f"{args.exp}_{args.hand}"
     grasp_dir = save / "graspdata"
-    shutil.rmtree(save / "evaluation", ignore_errors=True)
-    shutil.rmtree(save / "succgrasp", ignore_errors=True)
-    theirs_seconds = user_seconds([args.peer_python, "src/main.py", "task=eval", f"exp_name={args.exp}",
-                                   f"hand={args.hand}", "n_worker=1"], cwd=str(repo))
-    ours_seconds, ours, theirs = 0.0, [], []
+    theirs_runs, ours_runs = [], []
     with tempfile.TemporaryDirectory() as folder:
-        for records in sorted({path.parent for path in grasp_dir.rglob("*.npy")}):
-            out = Path(folder) / "grasps.h5"
+        files = []
+        for index, records in enumerate(sorted({path.parent for path in grasp_dir.rglob("*.npy")})):
+            out = Path(folder) / f"grasps_{index}.h5"
             subprocess.run([sys.executable, "-m", "synergrasp", "import", str(records), "--hand", args.hand_xml,
                             "--no-check", "--out", str(out), "--quiet"], check=True, stdout=subprocess.DEVNULL)
-            ours_seconds += user_seconds([sys.executable, "-m", "synergrasp", "validate", str(out), "--protocol",
-                                          "dexgraspbench", "--workers", "1", "--quiet"])
+            files.append((records, out))
+        # The machine's speed drifts by 10-40 % over minutes: the two run alternately, and the pairs are compared.
+        def run_theirs() -> None:
+            shutil.rmtree(save / "evaluation", ignore_errors=True)
+            shutil.rmtree(save / "succgrasp", ignore_errors=True)
+            theirs_runs.append(user_seconds([args.peer_python, "src/main.py", "task=eval", f"exp_name={args.exp}",
+                                             f"hand={args.hand}", "n_worker=1"], cwd=str(repo)))
+
+        def run_ours() -> None:
+            ours_runs.append(sum(user_seconds([sys.executable, "-m", "synergrasp", "validate", str(out), "--protocol",
+                                               "dexgraspbench", "--workers", "1", "--quiet"]) for _, out in files))
+
+        for repeat in range(args.repeats):  # in turn first, so that neither always meets a slower machine
+            for run in (run_theirs, run_ours) if repeat % 2 == 0 else (run_ours, run_theirs):
+                run()
+        ours, theirs = [], []
+        for records, out in files:
             with h5py.File(out) as f:
                 ours += f["success"][()].tolist()
             names = sorted(records.glob("*.npy"), key=lambda p: int(p.stem) if p.stem.isdigit() else 1 << 30)
@@ -70,10 +84,15 @@ def main() -> None:
     chance = p_ours * p_theirs + (1 - p_ours) * (1 - p_theirs)
     kappa = (agree - chance) / (1 - chance) if chance < 1 else float("nan")
     count = len(ours)
-    print(f"| grasps | held (ours) | held (benchmark) | same verdict | kappa | CPU s per grasp (ours) "
-          f"| CPU s per grasp (benchmark) |\n| --- | --- | --- | --- | --- | --- | --- |\n"
+    ratios = np.array(ours_runs) / np.array(theirs_runs)
+    print("CPU s per grasp, run by run (ours / benchmark): "
+          + ", ".join(f"{o / count:.2f} / {t / count:.2f}" for o, t in zip(ours_runs, theirs_runs)))
+    print(f"| grasps | held (ours) | held (benchmark) | same verdict | kappa | CPU s per grasp (ours, median) "
+          f"| CPU s per grasp (benchmark, median) | ours / benchmark (median of {len(ratios)} pairs) |\n"
+          f"| --- | --- | --- | --- | --- | --- | --- | --- |\n"
           f"| {count} | {int(ours_array.sum())} | {int(theirs_array.sum())} | {100 * agree:.1f} % | {kappa:.2f} "
-          f"| {ours_seconds / count:.2f} | {theirs_seconds / count:.2f} |")
+          f"| {np.median(ours_runs) / count:.2f} | {np.median(theirs_runs) / count:.2f} "
+          f"| {np.median(ratios):.2f} (range {ratios.min():.2f}-{ratios.max():.2f}) |")
 
 
 if __name__ == "__main__":

@@ -25,12 +25,15 @@ among a few candidates), and runs qhull only on the remaining grasps.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from synergrasp._validation import as_batch, check_choice, check_int, check_positive
 from synergrasp.errors import InvalidParameterError
+
+if TYPE_CHECKING:
+    from scipy.spatial import ConvexHull
 
 DEFAULT_FRICTION = 0.5
 """Coulomb friction coefficient assumed unless a caller or a file says otherwise."""
@@ -183,7 +186,11 @@ def _convex_hull(points: np.ndarray) -> ConvexHull | None:
     Without pre-merging ("Q0") qhull is 2-3 times faster on grasp wrench sets and gives the same facets (checked to
     1e-14 against the default options); on the rare precision error it is retried with SciPy's default options
     (exact pre-merges). Options that rescale the input ("Qbb") are avoided: SciPy applies them to the caller's array.
+    SciPy's spatial package is imported here, not with the module: the command line's parser reads this module's
+    defaults and would pay a second for it.
     """
+    from scipy.spatial import ConvexHull, QhullError
+
     for options in _QHULL_OPTIONS:
         try:
             return ConvexHull(points, qhull_options=options)
