@@ -45,6 +45,7 @@ from synergrasp.io._hdf5 import (
     write_attrs,
     write_strings,
 )
+from synergrasp.io.paths import resolved_spec, stored_spec
 
 GRASPS_FORMAT = "synergrasp.grasps"
 GRASPS_VERSION = 1
@@ -73,8 +74,8 @@ def write_grasps(path: str | os.PathLike[str], grasps: GraspSet, attrs: Mapping[
     except InvalidParameterError as error:
         raise file_error(path, str(error)) from None
     with open_for_writing(path, GRASPS_FORMAT, GRASPS_VERSION) as handle:
-        handle.attrs["hand"] = grasps.hand
-        handle.attrs["object"] = grasps.object
+        for name in _NAME_ATTRS:  # paths relative to the file (synergrasp.io.paths)
+            handle.attrs[name] = stored_spec(getattr(grasps, name), Path(path).parent)
         write_attrs(handle, stored_attrs)
         write_strings(handle, "joint_names", grasps.joint_names)
         for name, column in grasps.columns().items():
@@ -99,7 +100,7 @@ def read_grasps(path: str | os.PathLike[str]) -> GraspSet:
                 value = read_attr(handle, name)
                 if not isinstance(value, str):
                     raise file_error(path, f"attribute {name!r} is missing or not a string")
-                names[name] = value
+                names[name] = resolved_spec(value, Path(path).parent)
             for name in (*REQUIRED_COLUMNS, "joint_names"):
                 if not isinstance(handle.get(name), h5py.Dataset):
                     raise file_error(path, f"dataset {name!r} is missing")

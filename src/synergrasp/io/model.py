@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import h5py
@@ -34,6 +35,7 @@ from synergrasp.io._hdf5 import (
     write_attrs,
     write_strings,
 )
+from synergrasp.io.paths import resolved_spec, stored_spec
 
 MODEL_FORMAT = "synergrasp.model"
 MODEL_VERSION = 1
@@ -244,7 +246,7 @@ def write_model(path: str | os.PathLike[str], model: ModelData) -> None:
         raise file_error(path, str(error)) from None
     with open_for_writing(path, MODEL_FORMAT, MODEL_VERSION) as handle:
         for name in _NAME_ATTRS:
-            handle.attrs[name] = getattr(model, name)
+            handle.attrs[name] = stored_spec(getattr(model, name), Path(path).parent)
         write_attrs(handle, stored_attrs)
         for name in _STRING_DATASETS:
             write_strings(handle, name, getattr(model, name))
@@ -288,7 +290,7 @@ def read_model(path: str | os.PathLike[str]) -> ModelData:
                 value = read_attr(handle, name)
                 if not isinstance(value, str):
                     raise file_error(path, f"attribute {name!r} is missing or not a string")
-                names[name] = value
+                names[name] = resolved_spec(value, Path(path).parent)
             if "gmm" not in handle:
                 raise file_error(path, "group 'gmm' is missing")
             if "feature_names" not in handle:
