@@ -126,12 +126,12 @@ def test_mesh_file_errors_name_the_file(tmp_path):
         Mesh.from_file(tmp_path / "mesh.step")
 
 
-def test_open_mesh_that_cannot_be_repaired_is_rejected(tmp_path):
+def test_a_mesh_too_open_to_tell_its_inside_is_rejected(tmp_path):
     sheet = trimesh.creation.box(extents=[0.1, 0.1, 0.1])
     sheet.update_faces(np.arange(6))  # three sides of a box: a large open hole
     path = tmp_path / "open.stl"
     sheet.export(path)
-    with pytest.raises(MeshError, match="open.stl is not watertight"):
+    with pytest.raises(MeshError, match="open.stl is too open to tell its inside"):
         Mesh.from_file(path)
 
 

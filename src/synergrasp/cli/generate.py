@@ -43,6 +43,8 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidParameterError(f"The '--out' parameter must be an .h5 file. Got {args.out!r} instead.")
     hand = load_robot(args.hand)
     obj = get_object(args.object)
+    for repair in getattr(obj, "repairs", ()):  # a scan's mesh: say what was done to it
+        print(f"synergrasp generate: note: {args.object}: {repair}", file=sys.stderr)
     writer: GraspWriter | None = None
 
     def checkpoint(chunk) -> None:  # keeps the finished trials on disk while the run goes on

@@ -12,10 +12,9 @@ import numpy as np
 
 from synergrasp.atomic import atomic_open, atomic_path
 from synergrasp.errors import MeshError
-from synergrasp.objects._frames import homogeneous
 from synergrasp.objects.base import GraspObject
 from synergrasp.objects.mesh import Mesh
-from synergrasp.objects.mujoco_geometry import GeomRecord
+from synergrasp.objects.mujoco_geometry import geom_triangles
 
 SCALE_SUFFIX = "?scale="
 """A mesh path or object folder followed by ``?scale=S`` is scaled by S (the benchmarks' per-grasp object scales)."""
@@ -53,25 +52,6 @@ def object_folder(folder: str | os.PathLike, *, scale: float = 1.0) -> Mesh:
 
 
 
-def _piece(record: GeomRecord):
-    """A triangle mesh of one MuJoCo geom of an object, in the object frame (primitives tessellated finely)."""
-    import trimesh
-
-    radius, half = record.size[0], record.size[1]
-    if record.type == "mesh":
-        mesh = trimesh.Trimesh(np.asarray(record.vertices), np.asarray(record.faces), process=False)
-    elif record.type == "sphere":
-        mesh = trimesh.creation.icosphere(subdivisions=4, radius=radius)
-    elif record.type == "cylinder":
-        mesh = trimesh.creation.cylinder(radius=radius, height=2 * half, sections=96)
-    elif record.type == "capsule":
-        mesh = trimesh.creation.capsule(height=2 * half, radius=radius, count=[48, 48])
-    else:
-        mesh = trimesh.creation.box(extents=2 * np.asarray(record.size))
-    mesh.apply_transform(homogeneous(record.pos, record.quat))
-    return mesh
-
-
 def write_object_folder(obj: GraspObject, folder: str | os.PathLike) -> Path:
     """Write ``obj`` as an object folder: its surface, one convex piece per MuJoCo geom of it (primitives
     tessellated) and ``info/simplified.json`` (scale 1, :data:`FOLDER_DENSITY`, the mass at that density). Every
@@ -87,7 +67,7 @@ def write_object_folder(obj: GraspObject, folder: str | os.PathLike) -> Path:
     for index, record in enumerate(obj.mujoco_geoms()):
         written.add(name := f"convex_piece_{index:03d}.obj")
         with atomic_path(pieces / name) as temporary:
-            _piece(record).export(temporary)
+            geom_triangles(record).export(temporary)
     for stale in pieces.glob("convex_piece_*.obj"):
         if stale.name not in written:
             stale.unlink()

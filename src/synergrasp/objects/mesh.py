@@ -16,7 +16,9 @@ from synergrasp.objects._frames import IDENTITY_QUAT, ORIGIN, check_pose, homoge
 from synergrasp.objects.base import AABB, GraspObject, SurfaceSamples
 from synergrasp.objects.decomposition import convex_decomposition
 from synergrasp.objects.mesh_distance import MeshDistanceField
+from synergrasp.objects.mesh_repair import repair_surface
 from synergrasp.objects.mujoco_geometry import GeomRecord
+from synergrasp.objects.winding import WindingNumber
 
 if TYPE_CHECKING:  # trimesh is imported where it is used: it takes seconds to load and most runs never need it
     import trimesh
@@ -28,6 +30,12 @@ RELATIVE_MAX_EDGE = 1.0 / 60.0
 diagonal (it sets the error bound of far, uncertified points; near the surface the distance is exact)."""
 CONVEXITY_TOLERANCE = 1e-4
 """A mesh counts as convex when its convex hull is larger by at most this fraction of its volume."""
+VOLUME_GRID = 32
+"""Cells along each axis of the bounding box over which the volume and centre of mass of an open or multi-shell
+surface are summed (its winding number at each cell centre; one closed shell has exact ones)."""
+MIN_ENCLOSURE = 0.75
+"""An open surface must reach at least this mean winding number over the cells it encloses: a tube without caps
+reaches 0.79, a box without one face 0.83, three faces of a box 0.67 (too open to say what it holds)."""
 RECENTER_CHOICES = ("none", "bbox", "com")
 
 
@@ -37,14 +45,17 @@ def _one_line(text: object) -> str:
 
 @dataclass(frozen=True, eq=False)
 class Mesh(GraspObject):
-    """A watertight triangle mesh: ``vertices`` (V, 3) [m, object frame], ``faces`` (F, 3) int (counter-clockwise
-    seen from outside). ``source`` names where it came from (a file path, for messages). ``max_edge`` [m] is the
-    longest triangle edge of the signed-distance query structure (default: :data:`RELATIVE_MAX_EDGE` of the
-    bounding-box diagonal).
+    """A triangle-mesh solid: ``vertices`` (V, 3) [m, object frame], ``faces`` (F, 3) int (counter-clockwise seen
+    from outside), repaired as :func:`~synergrasp.objects.mesh_repair.repair_surface` says (:attr:`repairs`). A
+    surface that stays open (:attr:`closed` False) or has several shells is the solid its winding number encloses.
+    ``source`` names where it came from (a file path, for messages). ``max_edge`` [m] is the longest triangle edge of
+    the signed-distance query structure (default: :data:`RELATIVE_MAX_EDGE` of the bounding-box diagonal).
 
-    Signed distance: exact (closest point on the closest triangle, sign from angle-weighted pseudo-normals) for
-    every point it can certify, which includes all points near the surface; elsewhere, far from it, at most
-    :attr:`distance_error_bound` too large (see :mod:`synergrasp.objects.mesh_distance`).
+    Signed distance: exact (closest point on the closest triangle; sign from angle-weighted pseudo-normals, or from
+    the winding number as above) for every point it can certify, which includes all points near the surface;
+    elsewhere, far from it, at most :attr:`distance_error_bound` too large (see
+    :mod:`synergrasp.objects.mesh_distance`). The distance is to the surface there is: a hole's missing patch is
+    inside the solid but not part of its surface.
     MuJoCo: one mesh geom if the mesh is convex, else one per CoACD convex piece (never the hull of a
     non-convex mesh), or one per given convex piece (``pieces``: vertices (V, 3) [m], faces (F, 3), each convex;
     the decomposition an object ships with).
@@ -56,6 +67,9 @@ class Mesh(GraspObject):
     max_edge: float | None = None
     pieces: tuple[tuple[np.ndarray, np.ndarray], ...] | None = field(default=None, repr=False)
     _solid: trimesh.Trimesh = field(init=False, repr=False)
+    closed: bool = field(init=False)
+    signed_by_normals: bool = field(init=False, repr=False)
+    repairs: tuple[str, ...] = field(init=False)
 
     def __post_init__(self) -> None:
         import trimesh
@@ -66,7 +80,8 @@ class Mesh(GraspObject):
                 f"The 'vertices' and 'faces' parameters must have shapes (V, 3) and (F, 3). "
                 f"Got {vertices.shape} and {faces.shape} instead."
             )
-        solid = _repaired_solid(trimesh.Trimesh(vertices, faces, process=False), self.source)
+        repaired = repair_surface(trimesh.Trimesh(vertices, faces, process=False), self.source)
+        solid = repaired.mesh
         vertices = np.asarray(solid.vertices, dtype=np.float64).copy()
         faces = np.asarray(solid.faces, dtype=np.int64).copy()
         vertices.flags.writeable = False
@@ -74,6 +89,16 @@ class Mesh(GraspObject):
         object.__setattr__(self, "vertices", vertices)
         object.__setattr__(self, "faces", faces)
         object.__setattr__(self, "_solid", solid)
+        object.__setattr__(self, "closed", repaired.closed)
+        object.__setattr__(self, "signed_by_normals", repaired.signed_by_normals)
+        object.__setattr__(self, "repairs", repaired.repairs)
+        if not repaired.signed_by_normals:
+            volume, _, enclosure = self._open_mass
+            if not volume > 0:
+                raise MeshError(f"mesh {self.source} encloses no volume (an open surface with nothing inside it)")
+            if enclosure < MIN_ENCLOSURE:
+                raise MeshError(f"mesh {self.source} is too open to tell its inside (mean winding number "
+                                f"{enclosure:.2f} over what it encloses, under {MIN_ENCLOSURE})")
         if self.max_edge is not None:
             object.__setattr__(self, "max_edge", check_positive("max_edge", self.max_edge))
 
@@ -94,9 +119,10 @@ class Mesh(GraspObject):
 
         ``scale`` multiplies the file's coordinates (e.g. 0.001 for a file in millimetres). ``recenter``:
         ``"none"`` keeps the file's frame as the object frame, ``"bbox"`` moves the bounding-box centre and
-        ``"com"`` the centre of mass to the origin. A mesh that is not watertight is repaired (merging duplicate
-        vertices, dropping degenerate faces, filling holes, fixing winding); MeshError names the file if the file
-        is missing, unreadable, empty or still not a closed solid.
+        ``"com"`` the centre of mass to the origin. A mesh that is not watertight is repaired
+        (:func:`~synergrasp.objects.mesh_repair.repair_surface`); MeshError names the file if the file is missing,
+        unreadable, empty or encloses no volume. An OBJ's material library is not read (scans often ship without
+        it).
         """
         import trimesh
         path = Path(path)
@@ -108,24 +134,46 @@ class Mesh(GraspObject):
         if not path.is_file():
             raise MeshError(f"mesh file {path} does not exist")
         try:
-            loaded = trimesh.load(path, file_type=suffix, force="mesh", process=False)
+            options = {"skip_materials": True} if suffix == "obj" else {}
+            loaded = trimesh.load(path, file_type=suffix, force="mesh", process=False, **options)
         except Exception as error:  # trimesh raises many kinds on malformed input
             raise MeshError(f"cannot read mesh file {path}: {_one_line(error) or type(error).__name__}") from error
         if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
             raise MeshError(f"mesh file {path} holds no triangles")
         mesh = loaded.copy()
         mesh.apply_scale(scale)
-        if recenter != "none":
-            solid = _repaired_solid(mesh, str(path))
-            centre = solid.bounds.mean(axis=0) if recenter == "bbox" else solid.center_mass
-            mesh.apply_translation(-np.asarray(centre))
-        return cls.from_trimesh(mesh, source=str(path), max_edge=max_edge)
+        solid = cls.from_trimesh(mesh, source=str(path), max_edge=max_edge)
+        if recenter == "none":
+            return solid
+        centre = solid.aabb.center if recenter == "bbox" else solid.center_of_mass
+        return solid.transformed(-np.asarray(centre))
 
     # ----------------------------------------------------------------------------------------- signed distance
     @cached_property
     def _field(self) -> MeshDistanceField:
         max_edge = self.max_edge or RELATIVE_MAX_EDGE * float(np.linalg.norm(np.ptp(self.vertices, axis=0)))
-        return MeshDistanceField(self.vertices, self.faces, max_edge)
+        return MeshDistanceField(self.vertices, self.faces, max_edge, winding=self._winding)
+
+    @cached_property
+    def _winding(self) -> WindingNumber | None:
+        """The winding number that says inside from outside for an open or multi-shell surface (None for one closed
+        shell, whose pseudo-normals do)."""
+        return None if self.signed_by_normals else WindingNumber(self.vertices, self.faces)
+
+    @cached_property
+    def _open_mass(self) -> tuple[float, np.ndarray, float]:
+        """Volume [m^3], centre of mass [m] and mean winding number of the inside cells of a VOLUME_GRID^3 grid
+        over the bounding box of an open or multi-shell surface (inside: winding number > 1/2 at the cell
+        centre)."""
+        lower, upper = self.vertices.min(axis=0), self.vertices.max(axis=0)
+        cell = (upper - lower) / VOLUME_GRID
+        axes = [lower[i] + cell[i] * (np.arange(VOLUME_GRID) + 0.5) for i in range(3)]
+        centres = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        winding = self._winding(centres)
+        inside = winding > 0.5
+        if not inside.any():
+            return 0.0, np.zeros(3), 0.0
+        return float(inside.sum() * np.prod(cell)), centres[inside].mean(axis=0), float(winding[inside].mean())
 
     @property
     def distance_error_bound(self) -> float:
@@ -155,11 +203,12 @@ class Mesh(GraspObject):
     # ------------------------------------------------------------------------------------ geometric properties
     @property
     def volume(self) -> float:
-        return float(self._solid.volume)
+        return float(self._solid.volume) if self.signed_by_normals else self._open_mass[0]
 
     @property
     def center_of_mass(self) -> np.ndarray:
-        return np.asarray(self._solid.center_mass, dtype=np.float64).copy()
+        centre = self._solid.center_mass if self.signed_by_normals else self._open_mass[1]
+        return np.asarray(centre, dtype=np.float64).copy()
 
     @property
     def bounding_radius(self) -> float:
@@ -172,7 +221,7 @@ class Mesh(GraspObject):
     @cached_property
     def is_convex(self) -> bool:
         """Whether the mesh equals its convex hull within :data:`CONVEXITY_TOLERANCE` of its volume."""
-        return bool(self._solid.convex_hull.volume <= (1.0 + CONVEXITY_TOLERANCE) * self._solid.volume)
+        return self.signed_by_normals and bool(self._solid.convex_hull.volume <= (1.0 + CONVEXITY_TOLERANCE) * self.volume)
 
     def transformed(self, position: object = ORIGIN, quat: object = IDENTITY_QUAT) -> Mesh:
         transform = homogeneous(*check_pose(position, quat))
@@ -203,28 +252,3 @@ class Mesh(GraspObject):
             GeomRecord("mesh", (0.0, 0.0, 0.0), vertices=np.asarray(v), faces=np.asarray(f))
             for v, f in self.convex_pieces()
         )
-
-
-def _repaired_solid(mesh: trimesh.Trimesh, source: str) -> trimesh.Trimesh:
-    """A processed copy of ``mesh`` that is a watertight, outward-oriented solid, or MeshError naming ``source``."""
-    import trimesh
-    if len(mesh.faces) == 0:
-        raise MeshError(f"mesh {source} holds no triangles")
-    if not np.all(np.isfinite(mesh.vertices)):
-        raise MeshError(f"mesh {source} has non-finite vertex coordinates")
-    solid = trimesh.Trimesh(np.asarray(mesh.vertices), np.asarray(mesh.faces), process=True, validate=True)
-    if not solid.is_watertight:
-        solid.merge_vertices(merge_tex=True, merge_norm=True)
-        trimesh.repair.fill_holes(solid)
-        trimesh.repair.fix_winding(solid)
-    if len(solid.faces) == 0:
-        raise MeshError(f"mesh {source} holds no non-degenerate triangles")
-    if not solid.is_watertight:
-        raise MeshError(f"mesh {source} is not watertight (open or non-manifold edges remain after repair)")
-    if not solid.is_winding_consistent:
-        trimesh.repair.fix_winding(solid)
-    if solid.volume < 0:
-        solid.invert()
-    if not solid.volume > 0:
-        raise MeshError(f"mesh {source} encloses no volume")
-    return solid

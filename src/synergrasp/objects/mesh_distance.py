@@ -1,10 +1,11 @@
-"""Exact, batched signed distance to a watertight triangle mesh.
+"""Exact, batched signed distance to a triangle mesh: watertight, or open with its inside given by a winding number.
 
 Method: the triangles are split (for the query structure only; the surface is unchanged) until no edge is longer
 than ``max_edge``; a KD-tree over the triangle centroids proposes, for each query point, the triangles of its ``k``
 nearest centroids; the exact closest point on each candidate is computed (Ericson's region test, vectorized) and
 the nearest kept. The sign comes from the angle-weighted pseudo-normal of the closest feature (face, edge or
-vertex), exact for a watertight, consistently oriented mesh (Baerentzen and Aanaes 2005).
+vertex), exact for a watertight, consistently oriented mesh (Baerentzen and Aanaes 2005); for an open surface the
+sign is its generalized winding number's instead (:mod:`synergrasp.objects.winding`), the distance the same.
 
 Certificate: every triangle lies within ``R`` (the largest centroid-to-vertex distance) of its centroid, so if the
 k-th nearest centroid lies farther than ``d + R`` (d the best candidate distance) no other triangle can be closer
@@ -16,8 +17,12 @@ nearest candidate feature.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from synergrasp.objects.winding import WindingNumber
 
 
 INITIAL_CANDIDATES = 16
@@ -76,11 +81,14 @@ def closest_points_on_triangles(points: np.ndarray, triangles: np.ndarray) -> tu
 
 
 class MeshDistanceField:
-    """Signed distance to a watertight mesh given by ``vertices`` (V, 3) [m] and ``faces`` (F, 3) (outward
-    counter-clockwise). ``max_edge`` [m]: the longest triangle edge in the query structure; :attr:`error_bound`
-    (``R`` above, about 0.6 ``max_edge``) bounds the error of uncertified (far) points."""
+    """Signed distance to a mesh given by ``vertices`` (V, 3) [m] and ``faces`` (F, 3) (outward counter-clockwise),
+    watertight unless ``winding`` (its winding number) is given to tell inside from outside. ``max_edge`` [m]: the
+    longest triangle edge in the query structure; :attr:`error_bound` (``R`` above, about 0.6 ``max_edge``) bounds
+    the error of uncertified (far) points."""
 
-    def __init__(self, vertices: np.ndarray, faces: np.ndarray, max_edge: float):
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray, max_edge: float,
+                 winding: WindingNumber | None = None):
+        self.winding = winding
         import trimesh
         vertices, faces = trimesh.remesh.subdivide_to_size(vertices, faces, max_edge=max_edge, max_iter=20)
         self.triangles = vertices[faces]  # (F, 3, 3)
@@ -106,7 +114,9 @@ class MeshDistanceField:
         )
         centroids = self.triangles.mean(axis=1)
         self.error_bound = float(np.max(np.linalg.norm(self.triangles - centroids[:, None], axis=2)))
-        from scipy.spatial import cKDTree  # loaded here: meshes are rare, scipy.spatial slow to import
+        from scipy.spatial import (
+            cKDTree,  # loaded here: meshes are rare, scipy.spatial slow to import
+        )
 
         self.tree = cKDTree(centroids)
 
@@ -129,9 +139,11 @@ class MeshDistanceField:
             normal[pending[done]] = nrm[done]
             pending = pending[~done]
             k *= 4
-        offsets = points - closest
-        sign = np.where(np.einsum("ij,ij->i", offsets, normal) < 0, -1.0, 1.0)
-        return sign * distance, closest, normal
+        if self.winding is None:
+            inside = np.einsum("ij,ij->i", points - closest, normal) < 0
+        else:
+            inside = self.winding.inside(points)
+        return np.where(inside, -distance, distance), closest, normal
 
     def _query_chunked(self, points: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         step = max(1, _CHUNK_ROWS // k)

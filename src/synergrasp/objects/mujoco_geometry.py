@@ -13,10 +13,15 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from synergrasp._validation import check_choice
+from synergrasp.objects._frames import homogeneous
+
+if TYPE_CHECKING:
+    import trimesh
 
 GEOM_TYPES = ("sphere", "capsule", "cylinder", "box", "mesh")
 """Geom types a :class:`GeomRecord` may have (MuJoCo's names)."""
@@ -105,3 +110,22 @@ def object_scene_xml(
         f'<worldbody>\n<body name="{prefix}">\n{fragment.geoms}\n</body>\n{extra_worldbody}\n</worldbody>\n'
         "</mujoco>\n"
     )
+
+
+def geom_triangles(record: GeomRecord) -> trimesh.Trimesh:
+    """A triangle mesh of one geom, in the object frame [m] (primitives tessellated finely; a mesh geom as given)."""
+    import trimesh
+
+    radius, half = record.size[0], record.size[1]
+    if record.type == "mesh":
+        mesh = trimesh.Trimesh(np.asarray(record.vertices), np.asarray(record.faces), process=False)
+    elif record.type == "sphere":
+        mesh = trimesh.creation.icosphere(subdivisions=4, radius=radius)
+    elif record.type == "cylinder":
+        mesh = trimesh.creation.cylinder(radius=radius, height=2 * half, sections=96)
+    elif record.type == "capsule":
+        mesh = trimesh.creation.capsule(height=2 * half, radius=radius, count=[48, 48])
+    else:
+        mesh = trimesh.creation.box(extents=2 * np.asarray(record.size))
+    mesh.apply_transform(homogeneous(record.pos, record.quat))
+    return mesh

@@ -12,6 +12,7 @@ import numpy as np
 from synergrasp.errors import InvalidParameterError, NotFoundError
 from synergrasp.objects.base import GraspObject
 from synergrasp.objects.flask import spray_flask
+from synergrasp.objects.description import DESCRIPTION_FORMATS, described_object
 from synergrasp.objects.folder import SCALE_SUFFIX, object_folder
 from synergrasp.objects.mesh import MESH_FORMATS, Mesh
 from synergrasp.objects.spec import FAMILIES, parse_spec
@@ -62,8 +63,10 @@ def list_objects() -> tuple[ObjectInfo, ...]:
 def get_object(name_or_spec: str | os.PathLike | GraspObject) -> GraspObject:
     """The object for a built-in name (:func:`list_objects`), a parametric spec (``sphere:diameter=0.06``,
     ``cylinder:diameter=0.05,height=0.2``, ``box:length=0.1,width=0.05,height=0.15``), a path to an OBJ, STL or
-    PLY mesh file (loaded in its own frame), or a DexGraspBench / DexGraspNet object folder (:func:`object_folder`);
-    a path may end in ``?scale=S`` (``scale`` multiplies its coordinates). A GraspObject is returned as is.
+    PLY mesh file (loaded in its own frame, repaired if it is not watertight), the MJCF or URDF file an object ships
+    with (:func:`~synergrasp.objects.description.described_object`), or a DexGraspBench / DexGraspNet object folder
+    (:func:`object_folder`); a path may end in ``?scale=S`` (``scale`` multiplies its coordinates). A GraspObject is
+    returned as is.
 
     Raises NotFoundError (listing the names) for an unknown name, MeshError for a bad mesh file or folder,
     InvalidParameterError for a malformed spec.
@@ -76,10 +79,14 @@ def get_object(name_or_spec: str | os.PathLike | GraspObject) -> GraspObject:
     if text in _NAMED:
         return _NAMED[text][1]()
     path_text, scale = _scaled(text)
-    if Path(path_text).suffix.lower().lstrip(".") in MESH_FORMATS:
+    suffix = Path(path_text).suffix.lower().lstrip(".")
+    if suffix in MESH_FORMATS:
         return Mesh.from_file(path_text, scale=scale)
+    if suffix in DESCRIPTION_FORMATS:
+        return described_object(path_text, scale=scale, source=text)
     if Path(path_text).is_dir():
         return object_folder(path_text, scale=scale)
     if ":" in text:
         return parse_spec(text)  # NotFoundError names the families for an unknown one
-    raise NotFoundError("object", text, [*_NAMED, *(f"{name}:..." for name in FAMILIES), "<mesh path .obj/.stl/.ply>"])
+    raise NotFoundError("object", text, [*_NAMED, *(f"{name}:..." for name in FAMILIES), "<mesh path .obj/.stl/.ply>",
+                                         "<object MJCF .xml or URDF>", "<object folder>"])
