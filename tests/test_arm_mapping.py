@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from _mvn_export import write_mvn_export
 
 from synergrasp.demonstration.human_arm import palm_in_hand
 from synergrasp.demonstration.mvnx import MvnxRecording, read_mvnx, write_mvnx
@@ -177,3 +178,18 @@ def test_human_like_mapping_recovers_the_robots_joints_elbow_and_swivel(mapped):
     np.testing.assert_allclose(swivel, swivel_angle(f.shoulder[:, -1], f.elbow[:, -1], f.wrist[:, -1]),
                                atol=10 * JOINT_TOLERANCE)
     assert result.swivel_error.max() < 10 * JOINT_TOLERANCE
+
+
+def test_recordings_exported_as_mvn_writes_them_map_to_the_same_motion(mapped, tmp_path):
+    """The same reaches inside files shaped like real MVN exports (the full body, calibration frames of every type,
+    gloves, joint angles; version 4 with the namespace and version 3 without) retarget to the same motion."""
+    recordings = []
+    for k in range(len(REACHES)):
+        version, namespace = ("4", True) if k % 2 == 0 else ("3", False)
+        path = write_mvn_export(tmp_path / f"reach{k}.mvnx", _recording(mapped.frames, k), version=version,
+                                namespace=namespace)
+        recordings.append(read_mvnx(path))
+    motion = human_motion(recordings, np.full(len(REACHES), DEFAULT_HAND_LENGTH), R_ROBOTPALM_HUMANPALM,
+                          mapped.geometry)
+    for name in ("shoulder", "elbow", "wrist", "R_upper_arm", "R_palm", "palm", "elbow_flexion"):
+        np.testing.assert_allclose(getattr(motion, name), getattr(mapped.motion, name), atol=1e-12, err_msg=name)

@@ -1,4 +1,5 @@
-"""``synergrasp inspect FILE``: what a recording holds (MVNX: frames, frame rate, segments; hand HDF5: grasps)."""
+"""``synergrasp inspect FILE``: what a recording holds (MVNX: version, frames by type, frame rate, duration, segments,
+finger segments; hand HDF5: grasps)."""
 
 from __future__ import annotations
 
@@ -17,14 +18,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def summary(path: str) -> dict:
-    from synergrasp.demonstration.mvnx import read_mvnx
+    """A recording's summary as plain data (MVNX: version, frames by type, duration [s], segments, fingers)."""
+    from synergrasp.demonstration.mvnx import MOTION_FRAME, read_mvnx
     from synergrasp.io.demonstration import read_hand_recording
 
-    """A recording's summary as plain data."""
     if Path(path).suffix.lower() == ".mvnx":
         rec = read_mvnx(path)
-        return {"format": "mvnx", "frames": rec.frames, "frame_rate": rec.frame_rate, "segments": list(rec.segments),
-                "duration": float(rec.time[-1] - rec.time[0]) / 1000.0, "subject": rec.subject, "comment": rec.comment}
+        return {"format": "mvnx", "mvnx_version": rec.version, "mvn_version": rec.software, "frames": rec.frames,
+                "frame_types": {MOTION_FRAME: rec.frames, **rec.calibration},
+                "calibration_frames_skipped": sum(rec.calibration.values()), "frame_rate": rec.frame_rate,
+                "duration": rec.duration, "segments": list(rec.segments),
+                "finger_segments": {hand: list(track.segments) for hand, track in rec.fingers.items()},
+                "subject": rec.subject, "comment": rec.comment}
     rec = read_hand_recording(path)
     return {"format": "hand_demonstrations", "grasps": len(rec), "subjects": sorted(set(rec.subject.tolist())),
             "grasp_types": dict(Counter(rec.grasp_type)), "object_families": dict(Counter(rec.object_family))}

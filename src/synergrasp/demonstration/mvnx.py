@@ -1,19 +1,24 @@
 """Xsens MVNX arm recordings (XML, namespace ``http://www.xsens.com/mvn/mvnx``): :func:`read_mvnx`, :func:`write_mvnx`.
 
-What is read (the format facts of ../shared/methods.md): ``mvnx/subject`` (attributes ``label``, ``frameRate``,
-``segmentCount``) with ``segments/segment`` (``label``, ``id``) and ``frames/frame`` elements; each frame has
-``time`` [ms], ``index`` and ``type`` (normal | tpose | npose | identity), an ``orientation`` element with 4 numbers
-per segment (quaternion, scalar first, segment to global) and a ``position`` element with 3 per segment (global
-frame, z up, [m]). Only ``normal`` frames are motion; calibration frames are counted and skipped. Other elements
-(sensors, joints, velocities, ...) are ignored on reading. The parser is strict: a file that is not XML, not in the
-MVNX namespace, or whose frames do not hold the stated numbers raises a one-line FileFormatError naming the file.
+What is read (the format facts of ../shared/methods.md), from MVNX versions 3 and 4 as MVN Analyze and Animate
+export them, with the namespace or without it: ``mvnx/mvn`` (the software's ``version``), ``mvnx/subject``
+(attributes ``label``, ``frameRate``, ``segmentCount``) with ``segments/segment`` (``label``, ``id``), the finger
+segments of glove recordings (``fingerTrackingSegmentsLeft`` / ``Right``) and ``frames/frame`` elements. Each frame
+has ``time`` [ms], ``index`` and ``type``; an ``orientation`` element with 4 numbers per segment (quaternion, scalar
+first, segment to global), a ``position`` element with 3 per segment (global frame, z up, [m]) and, with gloves,
+``orientationFingersLeft`` / ``positionFingersLeft`` (and ``Right``) for the finger segments. Frames of type
+``normal`` are motion; every other type is calibration (``identity``, ``tpose``, ``tpose-isb``, ``npose``, ... MVN
+writes several before the motion), counted by type and skipped. Other elements (sensors, joints, joint angles,
+centre of mass, velocities, points, ...) are ignored. The parser is strict about what it reads: a file that is not
+XML, in another namespace, of another MVNX version, or whose frames do not hold the stated numbers raises a one-line
+FileFormatError naming the file.
 """
 
 from __future__ import annotations
 
 import os
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -23,8 +28,26 @@ from synergrasp.errors import FileFormatError, InvalidParameterError, NotFoundEr
 
 MVNX_NAMESPACE = "http://www.xsens.com/mvn/mvnx"
 MVNX_VERSION = "4"
-FRAME_TYPES = ("normal", "tpose", "npose", "identity")
-_NS = {"m": MVNX_NAMESPACE}
+MVNX_VERSIONS = ("3", "4")
+"""MVNX format versions read (MVN 2017 and later write 4; earlier releases 3)."""
+MOTION_FRAME = "normal"
+"""The frame type of motion; frames of any other type are calibration."""
+HANDS = ("Left", "Right")
+
+
+@dataclass(frozen=True)
+class FingerTrack:
+    """The finger segments of one glove (MVN's finger tracking) over the recording's F normal frames.
+
+    Attributes:
+        segments: (S,) finger segment labels (``LeftCarpus``, ``LeftFirstMC``, ...), in the file's order.
+        orientation: (F, S, 4) unit quaternions (w, x, y, z), segment to global.
+        position: (F, S, 3) [m] segment origins in the global frame.
+    """
+
+    segments: tuple[str, ...]
+    orientation: np.ndarray
+    position: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -40,6 +63,9 @@ class MvnxRecording:
         position: (F, S, 3) [m] segment origins in the global frame.
         subject: the subject label.
         comment: free text (the synthetic demonstrator names the grasp here).
+        calibration: frames skipped, by type (``{"identity": 1, "tpose": 1, "tpose-isb": 1}``).
+        version: the MVNX format version; software: the MVN release that wrote it (``mvn`` element), "" if unsaid.
+        fingers: glove finger segments by hand (``"Left"``, ``"Right"``), when the recording has them.
     """
 
     segments: tuple[str, ...]
@@ -50,6 +76,10 @@ class MvnxRecording:
     position: np.ndarray
     subject: str = ""
     comment: str = ""
+    calibration: dict[str, int] = field(default_factory=dict)
+    version: str = MVNX_VERSION
+    software: str = ""
+    fingers: dict[str, FingerTrack] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         n_frames, n_segments = len(self.time), len(self.segments)
@@ -66,6 +96,24 @@ class MvnxRecording:
     def frames(self) -> int:
         """Number of normal frames F."""
         return len(self.time)
+
+    @property
+    def duration(self) -> float:
+        """[s] from the first normal frame to the last."""
+        return float(self.time[-1] - self.time[0]) / 1000.0 if len(self.time) else 0.0
+
+    def window(self, start: float, end: float) -> MvnxRecording:
+        """The normal frames from ``start`` to ``end`` [s] after the first one (inclusive); InvalidParameterError when
+        that holds fewer than 2 frames."""
+        elapsed = (self.time - self.time[0]) / 1000.0
+        keep = (elapsed >= start - 1e-9) & (elapsed <= end + 1e-9)
+        if keep.sum() < 2:
+            raise InvalidParameterError(f"The window [{start:g}, {end:g}] s must hold at least 2 frames of the "
+                                        f"recording ({self.duration:g} s long). Got {int(keep.sum())} instead.")
+        fingers = {hand: FingerTrack(track.segments, track.orientation[keep], track.position[keep])
+                   for hand, track in self.fingers.items()}
+        return replace(self, time=self.time[keep], index=self.index[keep], orientation=self.orientation[keep],
+                       position=self.position[keep], fingers=fingers)
 
     def segment(self, label: str) -> int:
         """Index of segment ``label``."""
@@ -121,8 +169,9 @@ def _float(path: Path, element: ET.Element, name: str) -> float:
     return value
 
 
-def _vector(path: Path, frame: ET.Element, name: str, count: int, where: str) -> np.ndarray:
-    element = frame.find(f"m:{name}", _NS)
+def _vector(path: Path, frame: ET.Element, tag: str, count: int, where: str) -> np.ndarray:
+    name = tag.split("}")[-1]
+    element = frame.find(tag)
     if element is None or element.text is None:
         raise _fail(path, f"{where} has no <{name}> numbers")
     try:
@@ -136,12 +185,27 @@ def _vector(path: Path, frame: ET.Element, name: str, count: int, where: str) ->
     return values
 
 
+def _quaternions(path: Path, frame: ET.Element, tag: str, count: int, where: str) -> np.ndarray:
+    quaternions = _vector(path, frame, tag, 4 * count, where).reshape(-1, 4)
+    if np.any(np.abs(np.linalg.norm(quaternions, axis=1) - 1) > 1e-3):
+        raise _fail(path, f"{where} <{tag.split('}')[-1]}> holds quaternions that are not of unit norm")
+    return quaternions
+
+
+def _labels(path: Path, elements: list[ET.Element], where: str) -> tuple[str, ...]:
+    labels = tuple(element.get("label") or "" for element in elements)
+    if "" in labels or len(set(labels)) != len(labels):
+        raise _fail(path, f"<{where}> must list segments with distinct, non-empty labels")
+    return labels
+
+
 def read_mvnx(path: str | os.PathLike[str]) -> MvnxRecording:
-    """Read the normal frames of an MVNX file (the first subject).
+    """Read the normal frames of an MVNX file (the first subject), and what else it says (see the module docstring).
 
     Raises:
-        FileFormatError: a missing or unreadable file, malformed XML, another namespace, missing elements, or frames
-            whose orientation / position do not hold 4 / 3 numbers per segment (or non-unit quaternions).
+        FileFormatError: a missing or unreadable file, malformed XML, another namespace or MVNX version, missing
+            elements, or frames whose orientation / position do not hold 4 / 3 numbers per segment (or non-unit
+            quaternions).
     """
     path = Path(path)
     if not path.is_file():
@@ -150,30 +214,38 @@ def read_mvnx(path: str | os.PathLike[str]) -> MvnxRecording:
         root = ET.parse(path).getroot()
     except ET.ParseError as error:
         raise _fail(path, f"malformed XML ({error})") from None
-    if root.tag != f"{{{MVNX_NAMESPACE}}}mvnx":
-        raise _fail(path, f"root element is {root.tag!r}, expected 'mvnx' in namespace {MVNX_NAMESPACE}")
-    subject = root.find("m:subject", _NS)
+    namespace = root.tag[1:].partition("}")[0] if root.tag.startswith("{") else ""
+    if root.tag.rpartition("}")[2] != "mvnx" or namespace not in ("", MVNX_NAMESPACE):
+        raise _fail(path, f"root element is {root.tag!r}, expected 'mvnx' (namespace {MVNX_NAMESPACE} or none)")
+    tag = (lambda name: f"{{{namespace}}}{name}") if namespace else (lambda name: name)  # noqa: E731
+    version = root.get("version", "")
+    if version not in MVNX_VERSIONS:
+        raise _fail(path, f"MVNX version {version!r}; versions {' and '.join(MVNX_VERSIONS)} are read")
+    subject = root.find(tag("subject"))
     if subject is None:
         raise _fail(path, "no <subject> element")
     frame_rate = _float(path, subject, "frameRate")
     if frame_rate <= 0:
         raise _fail(path, f"frameRate must be positive, got {frame_rate}")
-    segment_elements = subject.findall("m:segments/m:segment", _NS)
-    labels = tuple(s.get("label") or "" for s in segment_elements)
-    if not labels or "" in labels or len(set(labels)) != len(labels):
-        raise _fail(path, "<segments> must list segments with distinct, non-empty labels")
+    labels = _labels(path, subject.findall(f"{tag('segments')}/{tag('segment')}"), "segments")
+    if not labels:
+        raise _fail(path, "<segments> lists no segments")
     count = subject.get("segmentCount")
     if count is not None and count != str(len(labels)):
         raise _fail(path, f"segmentCount is {count} but {len(labels)} segments are listed")
-    frames_element = subject.find("m:frames", _NS)
+    finger_labels = {hand: _labels(path, subject.findall(f"{tag(f'fingerTrackingSegments{hand}')}/{tag('segment')}"),
+                                   f"fingerTrackingSegments{hand}") for hand in HANDS}
+    finger_labels = {hand: names for hand, names in finger_labels.items() if names}
+    frames_element = subject.find(tag("frames"))
     if frames_element is None:
         raise _fail(path, "no <frames> element")
     times, indices, orientations, positions = [], [], [], []
-    for k, frame in enumerate(frames_element.findall("m:frame", _NS)):
-        kind = frame.get("type", "normal")
-        if kind not in FRAME_TYPES:
-            raise _fail(path, f"frame {k} has type {kind!r}; expected one of {', '.join(FRAME_TYPES)}")
-        if kind != "normal":
+    finger_frames: dict[str, tuple[list, list]] = {hand: ([], []) for hand in finger_labels}
+    calibration: dict[str, int] = {}
+    for k, frame in enumerate(frames_element.findall(tag("frame"))):
+        kind = frame.get("type", MOTION_FRAME)
+        if kind != MOTION_FRAME:
+            calibration[kind] = calibration.get(kind, 0) + 1
             continue
         where = f"frame {k}"
         times.append(_float(path, frame, "time"))
@@ -181,17 +253,20 @@ def read_mvnx(path: str | os.PathLike[str]) -> MvnxRecording:
         if not index.lstrip("-").isdigit():
             raise _fail(path, f"{where} index must be an integer, got {index!r}")
         indices.append(int(index))
-        quaternions = _vector(path, frame, "orientation", 4 * len(labels), where).reshape(-1, 4)
-        if np.any(np.abs(np.linalg.norm(quaternions, axis=1) - 1) > 1e-3):
-            raise _fail(path, f"{where} <orientation> holds quaternions that are not of unit norm")
-        orientations.append(quaternions)
-        positions.append(_vector(path, frame, "position", 3 * len(labels), where).reshape(-1, 3))
+        orientations.append(_quaternions(path, frame, tag("orientation"), len(labels), where))
+        positions.append(_vector(path, frame, tag("position"), 3 * len(labels), where).reshape(-1, 3))
+        for hand, names in finger_labels.items():
+            finger_frames[hand][0].append(_quaternions(path, frame, tag(f"orientationFingers{hand}"), len(names),
+                                                       where))
+            finger_frames[hand][1].append(
+                _vector(path, frame, tag(f"positionFingers{hand}"), 3 * len(names), where).reshape(-1, 3))
     if not times:
         raise _fail(path, "no normal frames")
     time = np.array(times)
     if np.any(np.diff(time) < 0):
         raise _fail(path, "frame times decrease")
-    comment = root.find("m:comment", _NS)
+    comment = root.find(tag("comment"))
+    software = root.find(tag("mvn"))
     return MvnxRecording(
         segments=labels,
         frame_rate=frame_rate,
@@ -201,4 +276,9 @@ def read_mvnx(path: str | os.PathLike[str]) -> MvnxRecording:
         position=np.array(positions),
         subject=subject.get("label", ""),
         comment="" if comment is None or comment.text is None else comment.text,
+        calibration=calibration,
+        version=version,
+        software="" if software is None else software.get("version", ""),
+        fingers={hand: FingerTrack(names, np.array(finger_frames[hand][0]), np.array(finger_frames[hand][1]))
+                 for hand, names in finger_labels.items()},
     )

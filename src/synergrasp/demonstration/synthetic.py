@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from synergrasp._validation import check_int
+from synergrasp.demonstration.folder import HAND_FILE
 from synergrasp.demonstration.human_arm import ELBOW_JOINT, human_arm_model, human_hand_model, palm_in_hand
 from synergrasp.demonstration.mvnx import MvnxRecording, write_mvnx
 from synergrasp.ik.clik import ClikSettings, solve_clik
@@ -315,7 +316,7 @@ def synthesize_demonstrations(
         object_position_global=object_position, object_quaternion_global=matrix_to_quat(object_rotation),
         arm_recording=tuple(names), human_joints=np.array(joints),
     )
-    path = out / "hand_demonstrations.h5"
+    path = out / HAND_FILE
     write_hand_recording(path, recording)
     return path, recording
 

@@ -1,7 +1,8 @@
 """The whole mapping of a demonstration folder onto a robot hand and arm: the robot grasp database of paper 1.
 
-:func:`map_demonstrations` reads ``hand_demonstrations.h5`` and the MVNX files it names, maps the fingertips onto the
-hand (motor CLIK), puts the robot palm where the human palm was (axes by the two hands' ``palm_axes``), turns the palm
+:func:`map_demonstrations` reads the folder's demonstrations (``hand_demonstrations.h5`` and the MVNX files it names,
+or a manifest pairing a real session's recordings: :mod:`synergrasp.demonstration.folder`, which refuses pairs whose
+palms disagree), maps the fingertips onto the hand (motor CLIK), puts the robot palm where the human palm was (axes by the two hands' ``palm_axes``), turns the palm
 of a sphere or cylinder grasp about the object's axis to its group's mean azimuth (:func:`canonical_azimuth`), places
 each mapped grasp on its object (:mod:`synergrasp.mapping.placement`: the robot hand finds its own contact and the
 grasp is tested in MuJoCo), computes the SVH motor synergies by PCA of the placed grasps that hold and the CLIK in
@@ -16,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
+from synergrasp.demonstration.folder import read_demonstrations
 from synergrasp.demonstration.human_arm import human_hand_model
-from synergrasp.demonstration.mvnx import read_mvnx
+from synergrasp.demonstration.mvnx import MvnxRecording
 from synergrasp.errors import FileFormatError
-from synergrasp.io.demonstration import read_hand_recording
 from synergrasp.io.recording import HandRecording
 from synergrasp.io.robot_grasps import RobotGrasps
 from synergrasp.mapping.arm import ArmMapping, arm_geometry, human_motion, instrumented_arm, map_arm
@@ -33,7 +34,6 @@ from synergrasp.synergy import SynergyBasis
 from synergrasp.synergy.arm import CartesianSynergies
 
 HAND_SYNERGIES = 3
-HAND_FILE = "hand_demonstrations.h5"
 
 
 SYMMETRIC_FAMILIES = ("sphere", "cylinder")
@@ -66,17 +66,12 @@ def canonical_azimuth(family: tuple[str, ...], grasp_type: tuple[str, ...], posi
     return position, rotation
 
 
-def _map_arms(directory: Path, recording: HandRecording, robot_hand: RobotModel, robot_arm: RobotModel,
-              R_robot_human: np.ndarray) -> tuple[ArmMapping, ArmMapping, np.ndarray]:
+def _map_arms(arms: tuple[MvnxRecording, ...], recording: HandRecording, robot_hand: RobotModel,
+              robot_arm: RobotModel, R_robot_human: np.ndarray) -> tuple[ArmMapping, ArmMapping, np.ndarray]:
     """Both arm mappings of every demonstration's MVNX reach (:func:`synergrasp.mapping.arm.map_arm`)."""
-    mvnx = []
-    for name in recording.arm_recording:
-        if not name:
-            raise FileFormatError(f"{directory / HAND_FILE}: a grasp names no arm recording")
-        mvnx.append(read_mvnx(directory / name))
     palm_site = site_poses(robot_hand, np.zeros(robot_hand.nj), [robot_hand.palm_site])
     geometry = arm_geometry(robot_arm, (palm_site.position[0], palm_site.rotation[0]))  # hand base = flange frame
-    motion = human_motion(mvnx, recording.hand_length, R_robot_human, geometry)
+    motion = human_motion(list(arms), recording.hand_length, R_robot_human, geometry)
     return map_arm(robot_arm, motion, geometry)
 
 
@@ -85,7 +80,8 @@ def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str
     """Map every demonstration of ``directory`` onto ``hand`` (SVH) and ``arm`` (7-joint LWR-like arm); ``workers``
     processes place the grasps on their objects (None: all cores), ``progress(done, total)`` after each placement."""
     directory = Path(directory)
-    recording = read_hand_recording(directory / HAND_FILE)
+    demonstrations = read_demonstrations(directory)
+    recording = demonstrations.hand
     robot_hand, robot_arm = load_robot(hand), instrumented_arm(load_robot(arm))
     if robot_arm.nj != 7:
         raise FileFormatError(f"arm {arm!r} has {robot_arm.nj} joints; the mapping needs a 7-joint arm")
@@ -110,7 +106,7 @@ def map_demonstrations(directory: str | Path, hand: str = "schunk_svh", arm: str
     # The arm mapping does not depend on the placement: it runs in a thread of this process while the placement's
     # worker processes run (this process only waits for them).
     with ThreadPoolExecutor(max_workers=1) as thread:
-        arm_mapping = thread.submit(_map_arms, directory, recording, robot_hand, robot_arm, R_robot_human)
+        arm_mapping = thread.submit(_map_arms, demonstrations.arms, recording, robot_hand, robot_arm, R_robot_human)
         placed = place_grasps(hand, recording.object_spec, mapped_p, mapped_R, motors_fit.actuated,
                               groups=tuple(f"{f}/{t}" for f, t in zip(recording.object_family, recording.grasp_type)),
                               workers=workers, progress=progress)

@@ -27,7 +27,8 @@ from synergrasp.experiment.paper1 import PAPER1_GRASPS, ExperimentGrasp, Experim
 from synergrasp.experiment.reach import ReachOptions, reach_scene, run_reach
 from synergrasp.io.demonstration import read_hand_recording
 from synergrasp.io.robot_grasps import RobotGrasps, read_robot_grasps, write_robot_grasps
-from synergrasp.mapping.demonstrations import HAND_FILE, map_demonstrations
+from synergrasp.demonstration.folder import HAND_FILE
+from synergrasp.mapping.demonstrations import map_demonstrations
 from synergrasp.pipeline.foundation import draw_once
 from synergrasp.pipeline.ledger import Ledger, step_key
 from synergrasp.progress import Console
