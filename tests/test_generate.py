@@ -176,6 +176,22 @@ def test_grid_signed_distance_interpolates_the_exact_one_with_its_own_gradient()
     assert np.all(grid.signed_distance(far) <= BALL.signed_distance(far) + 1e-12)  # a lower bound outside the grid
 
 
+def test_a_mesh_grid_is_exact_near_the_surface_and_a_lower_bound_with_the_right_sign_beyond():
+    import trimesh
+
+    from synergrasp.objects.mesh import Mesh
+
+    box = trimesh.creation.box(extents=(0.08, 0.05, 0.03))
+    mesh = Mesh(box.vertices, box.faces, source="box")
+    banded = GridSignedDistance.build(mesh, spacing=0.003, padding=0.03)
+    exact = GridSignedDistance.build(mesh, spacing=0.003, padding=0.03, band=1e3)  # every node exact
+    near = np.abs(exact.values) < 0.01
+    np.testing.assert_array_equal(banded.values[near], exact.values[near])
+    assert np.all(np.abs(banded.values) <= np.abs(exact.values) + 1e-12)
+    np.testing.assert_array_equal(np.sign(banded.values), np.sign(exact.values))
+    assert np.mean(banded.values != exact.values) > 0.3  # the far nodes were not computed exactly
+
+
 def test_grid_signed_distance_of_a_point_does_not_depend_on_the_rest_of_the_batch():
     grid = GridSignedDistance.build(BALL, spacing=0.002, padding=0.01)
     inside = np.array([[0.0, 0.0, 0.0], [0.01, -0.005, 0.002]])

@@ -4,6 +4,7 @@ object paths stored relative to the file that names them."""
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
@@ -69,6 +70,16 @@ def test_an_open_surface_is_the_solid_its_winding_number_encloses():
     np.testing.assert_allclose(mesh.signed_distance(points), expected, atol=2e-4)  # 48 sides: 0.2 mm off a circle
     assert mesh.volume == pytest.approx(np.pi * RADIUS ** 2 * HEIGHT, rel=0.03)
     np.testing.assert_allclose(mesh.center_of_mass, 0.0, atol=1e-3)
+
+
+def test_objects_show_reports_what_was_made_of_a_mesh(tmp_path, capsys):
+    vertices, faces = _open_cylinder()
+    trimesh.Trimesh(vertices, faces).export(tmp_path / "can.stl")
+    assert main(["objects", "--show", str(tmp_path / "can.stl"), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["closed"] is False and any("winding number" in repair for repair in report["repairs"])
+    assert report["volume_m3"] == pytest.approx(np.pi * RADIUS ** 2 * HEIGHT, rel=0.03)
+    assert "CoACD" in report["collision"] and report["size_m"] == pytest.approx([0.06, 0.06, 0.1], abs=1e-3)
 
 
 def test_a_zero_volume_sliver_is_dropped_and_the_rest_is_exact():
@@ -147,6 +158,7 @@ def test_generate_and_validate_run_on_a_shipped_ycb_scan(tmp_path, capsys):
     out = tmp_path / "mustard.h5"
     assert main(["generate", "--hand", "barrett", "--object", str(mesh), "--positions", "1", "--orientations", "6",
                  "--restarts", "1", "--workers", "1", "--quiet", "--out", str(out)]) == 0
+    assert "note:" in capsys.readouterr().err  # what was repaired is said
     grasps = read_grasps(out)
     assert len(grasps) == 6 and grasps.feasible.any()
     assert main(["validate", str(out), "--at-grasp", "--no-hold", "--workers", "1", "--quiet"]) == 0

@@ -26,7 +26,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "learn",
         help="learn synergies and a graspable space (GMM) from a grasp file",
         description="Fit PCA synergies of the finger joints and a GMM over (o1, o2, h, s) (paper 2, section III), "
-        "or the joint-space GMM + GMR baseline, to the rows of a grasp file --rows chooses (default: feasible by our exact checks); K by BIC unless given.",
+        "or the joint-space GMM + GMR baseline, to the rows of a grasp file --rows chooses (default: feasible by our "
+        "exact checks); K by BIC unless given.",
     )
     parser.add_argument("grasps", metavar="GRASPS.h5", help="grasp file (from synergrasp generate or import)")
     parser.add_argument("--method", choices=("synergy", "gmr"), default="synergy",

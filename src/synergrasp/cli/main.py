@@ -37,6 +37,7 @@ COMMAND_MODULES = (
     "exchange",
     "inspect",
     "demonstrate",
+    "track",
     "map",
     "mnn",
     "reach",

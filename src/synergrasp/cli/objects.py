@@ -37,18 +37,23 @@ def object_summary(obj) -> dict:
 def object_report(spec: str) -> dict:
     """What the tool makes of one object: size, volume, centre of mass, its mesh's repairs and collision pieces."""
     from synergrasp.objects import get_object
+    from synergrasp.objects.mesh import Mesh
 
     obj = get_object(spec)
     report = {"object": spec, "type": type(obj).__name__, **object_summary(obj),
-              "center_of_mass_m": [round(float(v), 5) for v in obj.center_of_mass],
-              "collision_pieces": len(obj.mujoco_geoms())}
-    if hasattr(obj, "repairs"):
-        report.update(closed=bool(obj.closed), repairs=list(obj.repairs))
+              "center_of_mass_m": [round(float(v), 5) for v in obj.center_of_mass]}
+    if isinstance(obj, Mesh):  # a mesh's decomposition is made when it is first simulated (seconds to minutes)
+        collision = (f"{len(obj.pieces)} convex pieces as given" if obj.pieces is not None else
+                     "the mesh itself (convex)" if obj.is_convex else
+                     "a CoACD convex decomposition, made when first simulated and cached")
+        report.update(closed=bool(obj.closed), repairs=list(obj.repairs), collision=collision)
+    else:
+        report["collision"] = f"{len(obj.mujoco_geoms())} MuJoCo geoms"
     return report
 
 
 def run_objects(args: argparse.Namespace) -> int:
-    from synergrasp.objects import FAMILIES, list_objects
+    from synergrasp.objects import FAMILIES, get_object, list_objects
 
     if args.show:
         report = object_report(args.show)
@@ -62,13 +67,9 @@ def run_objects(args: argparse.Namespace) -> int:
     if args.export or args.out:
         if not (args.export and args.out):
             raise InvalidParameterError("The '--export' and '--out' parameters go together.")
-        from synergrasp.objects import get_object
-
         path = get_object(args.export).export(args.out)
         print(path)
         return 0
-    from synergrasp.objects import get_object
-
     summaries = [{"name": info.name, "description": info.description, **object_summary(get_object(info.name))}
                  for info in list_objects()]
     families = [{"family": f.name, "spec": f.spec(), "description": f.description} for f in FAMILIES.values()]

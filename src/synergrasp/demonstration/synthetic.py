@@ -268,10 +268,14 @@ def _mvnx(arm_q: np.ndarray, hand_length: float, t8_position: np.ndarray, t8_rot
 
 
 def synthesize_demonstrations(
-    out_dir: str | Path, n_subjects: int = 5, seed: int = 0, n_demonstrations: int | None = None
+    out_dir: str | Path, n_subjects: int = 5, seed: int = 0, n_demonstrations: int | None = None,
+    rgbd: bool = False,
 ) -> tuple[Path, HandRecording]:
     """Write ``hand_demonstrations.h5`` and one MVNX file per demonstration into ``out_dir``; return the hand file's
-    path and its content. ``n_demonstrations`` keeps only the first ones of the plan (default: all 50)."""
+    path and its content. ``n_demonstrations`` keeps only the first ones of the plan (default: all 50). With
+    ``rgbd``, also one frames folder per demonstration, ``rgbd/NNN`` (:func:`synergrasp.demonstration.rgbd.
+    write_rgbd_grasp`: the marked hand at its true posture, the truth kept; its own random numbers, so the rest of
+    the output is the same with or without it)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
@@ -318,7 +322,34 @@ def synthesize_demonstrations(
     )
     path = out / HAND_FILE
     write_hand_recording(path, recording)
+    if rgbd:
+        _write_rgbd(out / RGBD_FOLDER, recording, np.array(joints), palm_p, palm_R, seed)
     return path, recording
+
+
+RGBD_FOLDER = "rgbd"
+
+
+def _write_rgbd(folder: Path, recording: HandRecording, joints: np.ndarray, palm_p: np.ndarray, palm_R: np.ndarray,
+                seed: int) -> None:
+    from synergrasp.demonstration.rgbd import RgbdRenderer, write_rgbd_grasp
+
+    rng = np.random.default_rng([seed, 1])
+    renderers: dict[float, RgbdRenderer] = {}
+    try:
+        for k in range(len(recording)):
+            hand_length = float(recording.hand_length[k])
+            renderer = renderers.get(hand_length) or renderers.setdefault(hand_length, RgbdRenderer(hand_length))
+            scene = {"object": recording.object_spec[k], "family": recording.object_family[k],
+                     "dimensions": recording.object_dimensions[k].tolist(), "grasp": recording.grasp_type[k],
+                     "hand_length": hand_length, "subject": int(recording.subject[k]),
+                     "arm_recording": f"../../{recording.arm_recording[k]}",
+                     "object_position_global": recording.object_position_global[k].tolist(),
+                     "object_quaternion_global": recording.object_quaternion_global[k].tolist()}
+            write_rgbd_grasp(folder / f"{k:03d}", renderer, joints[k], palm_p[k], palm_R[k], scene, rng)
+    finally:
+        for renderer in renderers.values():
+            renderer.close()
 
 
 def true_elbow_flexion(recording: MvnxRecording) -> np.ndarray:

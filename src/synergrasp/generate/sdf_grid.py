@@ -24,6 +24,9 @@ GRID_SPACING = 1.5e-3
 """[m] node spacing of the grid."""
 GRID_PADDING = 0.03
 """[m] how far the grid reaches beyond the object's bounding box."""
+MESH_BAND = 0.01
+"""[m] for a mesh (whose exact signed distance costs a KD-tree search a point), only nodes that may lie nearer the
+surface than this get the exact value; see :meth:`GridSignedDistance.build`."""
 _BUILD_CHUNK = 200_000
 
 
@@ -45,20 +48,42 @@ class GridSignedDistance:
 
     @classmethod
     def build(
-        cls, obj: SignedDistanceObject, spacing: float = GRID_SPACING, padding: float = GRID_PADDING
+        cls, obj: SignedDistanceObject, spacing: float = GRID_SPACING, padding: float = GRID_PADDING,
+        band: float | None = None,
     ) -> GridSignedDistance:
-        """Sample ``obj``'s exact signed distance on the grid (a few seconds for a composite object)."""
+        """Sample ``obj``'s signed distance on the grid (a few seconds for a composite object).
+
+        ``band`` [m] (default: :data:`MESH_BAND` for a :class:`~synergrasp.objects.mesh.Mesh`, else None, every node
+        exact): the exact signed distance is taken on every second node along each axis, and a node whose nearest
+        such node ``c`` has ``|d(c)| - e - |x - c| >= band`` (so it lies at least ``band`` from the surface, on
+        ``c``'s side: the distance is 1-Lipschitz; ``e`` is the object's ``distance_error_bound``, how much too large
+        an uncertified far value may be) keeps that lower bound with ``c``'s sign; the rest get exact values. The
+        loops read nodes that far only to step toward the object (sphere tracing), which a lower bound never
+        overshoots."""
+        from synergrasp.objects.mesh import Mesh
+
         spacing = check_positive("spacing", spacing)
         padding = check_positive("padding", padding, allow_zero=True)
+        band = MESH_BAND if band is None and isinstance(obj, Mesh) else band
+        band = None if band is None else check_positive("band", band)
         lower, upper = _bounds(obj)
         lower, upper = lower - padding, upper + padding
         shape = tuple(int(math.ceil(e / spacing)) + 1 for e in upper - lower)
         axes = [lower[k] + spacing * np.arange(shape[k]) for k in range(3)]
-        nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        values = np.concatenate(
-            [np.asarray(obj.signed_distance(nodes[s : s + _BUILD_CHUNK])) for s in range(0, len(nodes), _BUILD_CHUNK)]
-        )
-        return cls(obj=obj, origin=lower, spacing=spacing, values=values.reshape(shape))
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+        if band is None:
+            return cls(obj=obj, origin=lower, spacing=spacing, values=_exact(obj, grid.reshape(-1, 3)).reshape(shape))
+        coarse = grid[::2, ::2, ::2]
+        coarse_values = _exact(obj, coarse.reshape(-1, 3)).reshape(coarse.shape[:3])
+        nearest = tuple(np.minimum((np.arange(n) + 1) // 2, m - 1)[index]
+                        for n, m, index in zip(shape, coarse.shape[:3], np.ix_(*(np.arange(n) for n in shape))))
+        centre_values = coarse_values[nearest]
+        offset = np.linalg.norm(grid - coarse[nearest], axis=-1)
+        bound = np.abs(centre_values) - offset - float(getattr(obj, "distance_error_bound", 0.0))
+        near = bound < band
+        values = np.where(near, 0.0, np.sign(centre_values) * bound)
+        values[near] = _exact(obj, grid[near])
+        return cls(obj=obj, origin=lower, spacing=spacing, values=values)
 
     @property
     def center_of_mass(self) -> np.ndarray:
@@ -120,6 +145,12 @@ class GridSignedDistance:
             far = excess > 0
             grad[far] = (outside[far] + inner[far, None] * grad[far]) / sd[far, None]
         return sd.reshape(shape), grad.reshape(*shape, 3)
+
+
+def _exact(obj: SignedDistanceObject, points: np.ndarray) -> np.ndarray:
+    """(n,) [m] ``obj``'s signed distance at points (n, 3) [m], in chunks."""
+    return np.concatenate([np.asarray(obj.signed_distance(points[s:s + _BUILD_CHUNK]))
+                           for s in range(0, len(points), _BUILD_CHUNK)] or [np.zeros(0)])
 
 
 def _bounds(obj: SignedDistanceObject) -> tuple[np.ndarray, np.ndarray]:

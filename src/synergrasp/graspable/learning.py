@@ -16,6 +16,7 @@ from synergrasp.graspable.space import CRITERIA, SEARCHES, GraspableSpace
 from synergrasp.progress import ProgressCallback
 from synergrasp.synergy import SynergyBasis
 
+
 def training_rows(grasps: GraspSet, rows: str = "feasible") -> GraspSet:
     """The rows of ``grasps`` a model learns from (:data:`TRAINING_ROWS`); InvalidParameterError when there are none,
     or for ``"held"`` when the set has no physics verdicts."""

@@ -19,7 +19,7 @@ HAND_RECORDING_FORMAT = "synergrasp.hand_demonstrations"
 HAND_RECORDING_VERSION = 1
 
 _STRING_FIELDS = ("object_spec", "object_family", "grasp_type", "arm_recording")
-_OPTIONAL_FIELDS = ("human_joints",)
+_OPTIONAL_FIELDS = ("human_joints", "tracking_confidence")
 
 
 def write_hand_recording(path: str | os.PathLike[str], recording: HandRecording) -> None:

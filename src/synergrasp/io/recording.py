@@ -43,6 +43,8 @@ class HandRecording:
         object_quaternion_global: (N, 4) object orientation in the global frame.
         arm_recording: (N,) file name of the row's MVNX arm recording (relative to the recording's folder), or "".
         human_joints: optional (N, 20) [rad] true joint angles of the synthetic human hand (not in real data).
+        tracking_confidence: optional (N, 6) in [0, 1], the RGB-D tracker's confidence in each fingertip
+            (FINGERTIP_NAMES order) and in the palm (``synergrasp track``); 0 where it saw nothing.
     """
 
     object_spec: tuple[str, ...]
@@ -58,6 +60,7 @@ class HandRecording:
     object_quaternion_global: np.ndarray
     arm_recording: tuple[str, ...]
     human_joints: np.ndarray | None = None
+    tracking_confidence: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.object_spec)
@@ -84,6 +87,10 @@ class HandRecording:
             raise InvalidParameterError(f"The 'grasp_type' parameter must hold only {', '.join(GRASP_TYPES)}. Got {unknown[0]!r} instead.")
         if self.human_joints is not None and np.shape(self.human_joints)[0] != n:
             raise InvalidParameterError(f"The 'human_joints' parameter must have {n} rows. Got shape {np.shape(self.human_joints)} instead.")
+        if self.tracking_confidence is not None and np.shape(self.tracking_confidence) != (n, len(FINGERTIP_NAMES) + 1):
+            raise InvalidParameterError(f"The 'tracking_confidence' parameter must have shape "
+                                        f"{(n, len(FINGERTIP_NAMES) + 1)}. Got {np.shape(self.tracking_confidence)} "
+                                        "instead.")
 
     def __len__(self) -> int:
         return len(self.object_spec)

@@ -71,7 +71,7 @@ def write_object_folder(obj: GraspObject, folder: str | os.PathLike) -> Path:
     for stale in pieces.glob("convex_piece_*.obj"):
         if stale.name not in written:
             stale.unlink()
-    info = {"scale": 1.0, "density": FOLDER_DENSITY, "mass": FOLDER_DENSITY * float(surface.volume)}
+    info = {"scale": 1.0, "density": FOLDER_DENSITY, "mass": FOLDER_DENSITY * float(obj.volume)}
     with atomic_open(root / "info" / "simplified.json") as handle:
         handle.write(json.dumps(info))
     return root

@@ -229,8 +229,10 @@ class Mesh(GraspObject):
         mesh.apply_transform(transform)
         pieces = None if self.pieces is None else tuple(
             (v @ transform[:3, :3].T + transform[:3, 3], f) for v, f in self.pieces)
-        return Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces), source=self.source, max_edge=self.max_edge,
-                    pieces=pieces)
+        moved = Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces), source=self.source, max_edge=self.max_edge,
+                     pieces=pieces)
+        object.__setattr__(moved, "repairs", self.repairs)  # what was done to the file, not to the moved copy
+        return moved
 
     def _build_trimesh(self) -> trimesh.Trimesh:
         return self._solid.copy()
