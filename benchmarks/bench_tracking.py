@@ -42,7 +42,8 @@ def main() -> None:
         count = len(depths)
     tips = 1000 * np.array(tip_errors)
     print(f"| grasps | camera distance [m] | fingertips seen | fingertip error mean / median / max [mm] "
-          f"| palm marker error mean [mm] | grasps left out | CPU s per frame (track) | CPU s per grasp (demonstrate --rgbd, reach and render) |\n"
+          f"| palm marker error mean [mm] | grasps left out | CPU s per frame (track) "
+          f"| CPU s per grasp (demonstrate --rgbd, reach and render) |\n"
           f"| --- | --- | --- | --- | --- | --- | --- | --- |\n"
           f"| {count} | {min(depths):.2f}-{max(depths):.2f} | {len(tip_errors)} of {5 * count} "
           f"| {tips.mean():.2f} / {np.median(tips):.2f} / {tips.max():.2f} | {1000 * np.mean(palm_errors):.2f} "

@@ -45,10 +45,15 @@ def test_hand_file_round_trip_and_fingertips_near_surface(demo):
     assert back.grasp_type == rec.grasp_type and back.object_spec == rec.object_spec
 
 
+@pytest.fixture(scope="module")
+def mapped_demo(demo):
+    return map_demonstrations(demo[0], workers=2)
+
+
 @pytest.mark.slow
-def test_map_writes_what_the_networks_need(demo, tmp_path):
+def test_map_writes_what_the_networks_need(demo, mapped_demo, tmp_path):
     out, _, rec = demo
-    grasps = map_demonstrations(out, workers=2)
+    grasps = mapped_demo
     write_robot_grasps(tmp_path / "g.h5", grasps)
     back = read_robot_grasps(tmp_path / "g.h5")
     assert back.columns["hand_synergies"].shape == (len(rec), 3)
@@ -156,3 +161,26 @@ def test_one_palm_orientation_family_and_one_alpha_eps_cluster_per_family_and_gr
         spread = rotation_angle(R[rows], quat_to_matrix(quat_mean(q[rows])))
         assert spread.max() < np.deg2rad(25), group
         assert np.ptp(alpha_eps[rows]) < 0.25 * np.ptp(alpha_eps), group
+
+
+@pytest.mark.slow
+def test_arm_recordings_as_mvn_exports_them_map_the_same(demo, mapped_demo, tmp_path):
+    """The same reaches in files shaped like real MVN exports (calibration frames of every type, the full body,
+    gloves, joint angles) map to the same robot grasps."""
+    import shutil
+
+    from _mvn_export import write_mvn_export
+
+    from synergrasp.demonstration.mvnx import read_mvnx
+
+    out, _, rec = demo
+    copy = tmp_path / "exported"
+    shutil.copytree(out, copy)
+    for name in rec.arm_recording:
+        write_mvn_export(copy / name, read_mvnx(out / name))
+    exported = map_demonstrations(copy, workers=2)
+    for name, column in mapped_demo.columns.items():
+        if np.asarray(column).dtype.kind in "fc":
+            np.testing.assert_allclose(exported.columns[name], column, atol=1e-9, err_msg=name)
+        else:
+            np.testing.assert_array_equal(exported.columns[name], column, err_msg=name)

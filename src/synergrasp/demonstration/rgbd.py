@@ -53,6 +53,7 @@ fingertips from the palm's side: the camera may look from beside or beyond the f
 IMAGE_SIZE = (640, 480)
 FOVY = 45.0
 """[deg] the rendering camera's vertical field of view."""
+INTRINSICS_FILE, SCENE_FILE = "intrinsics.json", "scene.json"
 DEPTH_SCALE = 0.001
 """[m] per unit of the 16-bit depth images we write (millimetres, as most RGB-D datasets)."""
 
@@ -94,13 +95,13 @@ def marked_hand_xml(hand_length: float) -> str:
 
 
 def write_intrinsics(folder: Path, intrinsics: Intrinsics) -> None:
-    with atomic_open(folder / "intrinsics.json") as handle:
+    with atomic_open(folder / INTRINSICS_FILE) as handle:
         json.dump(vars(intrinsics), handle, indent=1)
 
 
 def read_intrinsics(folder: str | os.PathLike) -> Intrinsics:
     """The folder's ``intrinsics.json``; FileFormatError naming what is missing or wrong."""
-    path = Path(folder) / "intrinsics.json"
+    path = Path(folder) / INTRINSICS_FILE
     try:
         data = json.loads(path.read_text())
         return Intrinsics(int(data["width"]), int(data["height"]), *(float(data[key]) for key in
@@ -262,5 +263,5 @@ def write_rgbd_grasp(folder: Path, renderer: RgbdRenderer, joints: np.ndarray, p
     truth = {"markers_camera": ((markers - eye) @ axes).tolist(), "fingertips_object": tips.tolist(),
              "palm_position_object": np.asarray(palm_position).tolist(),
              "palm_quaternion_object": matrix_to_quat(palm_rotation).tolist()}
-    with atomic_open(folder / "scene.json") as handle:
+    with atomic_open(folder / SCENE_FILE) as handle:
         json.dump({**scene, "camera_to_object": camera_to_object.tolist(), "truth": truth}, handle, indent=1)

@@ -31,6 +31,7 @@ from synergrasp.demonstration.rgbd import (
     MARKER_RADIUS,
     MARKERS,
     PALM_SITES,
+    SCENE_FILE,
     Intrinsics,
     marked_hand_xml,
     read_frames,
@@ -46,7 +47,6 @@ MIN_SATURATION, MIN_VALUE = 0.5, 0.08
 """A marker pixel is at least this saturated and this bright (skin, background and shadows are not)."""
 MIN_PIXELS = 6
 """A blob smaller than this is no marker."""
-SCENE_FILE = "scene.json"
 
 
 @dataclass(frozen=True)

@@ -105,7 +105,8 @@ def _urdf_geoms(path: Path) -> tuple[list[GeomRecord], list[GeomRecord]]:
         root = ElementTree.parse(path).getroot()
     except (ElementTree.ParseError, OSError) as error:
         raise MeshError(f"cannot read object URDF {path}: {error}") from None
-    links = [link for link in root.iter("link") if link.find("visual") is not None or link.find("collision") is not None]
+    links = [link for link in root.iter("link")
+             if link.find("visual") is not None or link.find("collision") is not None]
     if len(links) != 1:
         raise MeshError(f"object URDF {path} must have exactly one link with geometry; it has {len(links)}")
     collision, visual = [], []

@@ -221,7 +221,8 @@ class Mesh(GraspObject):
     @cached_property
     def is_convex(self) -> bool:
         """Whether the mesh equals its convex hull within :data:`CONVEXITY_TOLERANCE` of its volume."""
-        return self.signed_by_normals and bool(self._solid.convex_hull.volume <= (1.0 + CONVEXITY_TOLERANCE) * self.volume)
+        hull_volume = self._solid.convex_hull.volume
+        return self.signed_by_normals and bool(hull_volume <= (1.0 + CONVEXITY_TOLERANCE) * self.volume)
 
     def transformed(self, position: object = ORIGIN, quat: object = IDENTITY_QUAT) -> Mesh:
         transform = homogeneous(*check_pose(position, quat))
