@@ -195,6 +195,21 @@ def test_path_specs_are_stored_relative_to_the_file_and_read_back_whole(tmp_path
         os.rename(moved, tmp_path)
 
 
+def test_a_robot_grasp_file_names_its_hand_relative_to_itself(tmp_path):
+    from _mnn_data import synthetic_robot_grasps
+
+    from synergrasp.io.robot_grasps import read_robot_grasps, write_robot_grasps
+
+    grasps = synthetic_robot_grasps()
+    hand = tmp_path / "robots" / "hand.xml"
+    grasps.attrs["hand"] = str(hand)
+    (tmp_path / "runs").mkdir()
+    write_robot_grasps(tmp_path / "runs" / "g.h5", grasps)
+    with h5py.File(tmp_path / "runs" / "g.h5") as handle:
+        assert handle.attrs["hand"] == "../robots/hand.xml"
+    assert read_robot_grasps(tmp_path / "runs" / "g.h5").attrs["hand"] == str(hand)
+
+
 def test_stored_and_resolved_specs_are_inverse():
     folder = Path("/data/runs")
     assert stored_spec("/data/meshes/can.obj?scale=0.5", folder) == "../meshes/can.obj?scale=0.5"

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -25,6 +26,7 @@ from synergrasp.ensemble import (ARM_OUTPUT_NAMES, FEATURE_NAMES, HAND_OUTPUT_NA
 from synergrasp.errors import InvalidParameterError
 from synergrasp.io._hdf5 import (file_error, open_for_reading, open_for_writing, read_array, read_attr,
                                  read_strings, write_strings)
+from synergrasp.io.paths import resolved_spec, stored_spec
 from synergrasp.synergy import SynergyBasis
 from synergrasp.synergy.arm import CartesianSynergies
 
@@ -37,8 +39,8 @@ _COUPLING_STRINGS = ("motor_names", "joint_names")
 def write_mnn(path: str | os.PathLike[str], networks: GraspNetworks) -> None:
     """Write ``networks`` atomically (the destination is complete or untouched)."""
     with open_for_writing(path, MNN_FORMAT, MNN_VERSION) as handle:
-        handle.attrs["hand"] = networks.hand_name
-        handle.attrs["arm"] = networks.arm_name
+        handle.attrs["hand"] = stored_spec(networks.hand_name, Path(path).parent)  # relative to the file
+        handle.attrs["arm"] = stored_spec(networks.arm_name, Path(path).parent)
         handle.attrs["feature_names"] = np.array(FEATURE_NAMES, dtype=h5py.string_dtype())
         for group_name, ensemble in (("hand_network", networks.hand), ("arm_network", networks.arm)):
             group = handle.create_group(group_name)
@@ -73,7 +75,9 @@ def read_mnn(path: str | os.PathLike[str]) -> GraspNetworks:
     """Read a model file; FileFormatError (one line, naming the file) when it is not a valid one."""
     with open_for_reading(path, MNN_FORMAT, MNN_VERSION) as handle:
         try:
-            return _read(handle)
+            networks = _read(handle)
+            return dataclasses.replace(networks, hand_name=resolved_spec(networks.hand_name, Path(path).parent),
+                                       arm_name=resolved_spec(networks.arm_name, Path(path).parent))
         except (KeyError, InvalidParameterError, ValueError, TypeError) as error:
             problem = f"missing {error.args[0]!r}" if isinstance(error, KeyError) else str(error)
             raise file_error(path, f"invalid {MNN_FORMAT} file: {problem}") from None

@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from synergrasp.io._hdf5 import (file_error, open_for_reading, open_for_writing, read_array, read_attrs, read_strings,
                                  write_strings)
+from synergrasp.io.paths import resolved_spec, stored_spec
 
 
 @dataclass(frozen=True)
@@ -44,6 +46,10 @@ REQUIRED_COLUMNS = ("object_family", "object_dimensions", "grasp_type", "grasp_t
                     "hand_synergies", "palm_position", "palm_quaternion", "arm_synergies")
 
 
+_PATH_ATTRS = ("hand", "arm")
+"""Attributes that may name an MJCF file: stored relative to the file, read back whole."""
+
+
 def write_robot_grasps(path: str | os.PathLike[str], grasps: RobotGrasps) -> None:
     """Write ``grasps`` atomically (string columns as UTF-8, attrs arrays as attributes)."""
     with open_for_writing(path, ROBOT_GRASPS_FORMAT, ROBOT_GRASPS_VERSION) as handle:
@@ -53,6 +59,8 @@ def write_robot_grasps(path: str | os.PathLike[str], grasps: RobotGrasps) -> Non
             else:
                 handle.create_dataset(name, data=np.asarray(value))
         for name, value in grasps.attrs.items():
+            if name in _PATH_ATTRS and isinstance(value, str):  # paths relative to the file (synergrasp.io.paths)
+                value = stored_spec(value, Path(path).parent)
             if isinstance(value, list) and value and isinstance(value[0], str):
                 handle.attrs[name] = np.array(value, dtype=object).astype("S")
             else:
@@ -67,4 +75,7 @@ def read_robot_grasps(path: str | os.PathLike[str]) -> RobotGrasps:
             raise file_error(path, f"missing dataset {missing[0]!r}")
         columns = {name: read_strings(d) if d.dtype.kind in "OS" else read_array(d) for name, d in handle.items()}
         attrs = read_attrs(handle, skip=("format", "version"))
+    for name in _PATH_ATTRS:
+        if isinstance(attrs.get(name), str):
+            attrs[name] = resolved_spec(attrs[name], Path(path).parent)
     return RobotGrasps(columns, attrs)
