@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from synergrasp.errors import InvalidParameterError
-from synergrasp.generate.closing import CONTACT_GAP, approach_direction
+from synergrasp.generate.closing import CONTACT_GAP, open_hand_approach
 from synergrasp.generate.refine import PRESHAPE_COLUMNS, REFINE_COLUMNS, refine_grasp_set, refine_grasps
 from synergrasp.generate.sdf_grid import GridSignedDistance
 from synergrasp.generate.search import BACK_OFF_ITERATIONS, DEFAULT_CLEARANCE, SAMPLE_SPACING, back_off
@@ -155,7 +155,7 @@ def _back_off_measuring_every_sample(hand, obj, position, rotation, actuated, cl
     offsets = points_in_object_frame(np.einsum("bij,bnj->bni", rotation, poses.position),
                                      np.einsum("bij,bnjk->bnik", rotation, poses.rotation), samples.body,
                                      samples.local)
-    direction = approach_direction(hand, rotation)
+    direction = open_hand_approach(hand, rotation)
     moved = np.zeros(len(position))
     for _ in range(BACK_OFF_ITERATIONS):
         current = position - moved[:, None] * direction

@@ -92,8 +92,9 @@ def _geom_distances(problem: GraspProblem, position, rotation, actuated, witness
     return project_witness(problem, geom_p[:, columns], geom_R[:, columns], witness, columns=columns)
 
 
-def approach_direction(hand: RobotModel, rotation: np.ndarray) -> np.ndarray:
-    """(B, 3) the palm's approach axis in the object frame for root orientations (B, 3, 3)."""
+def open_hand_approach(hand: RobotModel, rotation: np.ndarray) -> np.ndarray:
+    """(B, 3) the palm's approach axis at the open hand, in the object frame, for root orientations (B, 3, 3)
+    (:func:`synergrasp.sim.execute.approach_direction` is the axis at given joints, in the root frame)."""
     q_open = hand.joints_from_actuated(open_hand(hand))
     palm = site_poses(hand, q_open, [hand.palm_site]).rotation[0] if hand.palm_site else np.eye(3)
     return rotation @ (palm @ hand.approach_axis)
@@ -106,7 +107,7 @@ def approach(problem: GraspProblem, trials: Trials) -> tuple[np.ndarray, np.ndar
         position (B, 3) [m] the stopped root positions, and the geoms' witness points (B, G, 3) [m] (geom frames).
     """
     position = trials.position.copy()
-    direction = approach_direction(problem.hand, trials.rotation)
+    direction = open_hand_approach(problem.hand, trials.rotation)
     witness = np.broadcast_to(problem.geom_probes[:, 0], (len(position), len(problem.geoms), 3)).copy()
     # joints are held: the geoms' poses relative to the root are computed once, then only translated
     poses = body_poses(problem.hand, problem.hand.joints_from_actuated(trials.actuated))

@@ -19,7 +19,7 @@ from collections.abc import Callable
 import numpy as np
 
 from synergrasp._validation import check_int, check_workers
-from synergrasp.generate.closing import approach, approach_direction, close
+from synergrasp.generate.closing import approach, open_hand_approach, close
 from synergrasp.generate.problem import GraspProblem, Weights
 from synergrasp.generate.sdf_grid import GridSignedDistance
 from synergrasp.generate.search import BestGrasps
@@ -50,7 +50,7 @@ def _resolve_object(obj: object) -> tuple[SignedDistanceObject, str]:
 
 def _rotated_starts(hand: RobotModel, start: Trials, angle: float) -> Trials:
     """The starts rolled by ``angle`` [rad] about their approach lines (through the aim points)."""
-    direction = approach_direction(hand, start.rotation)
+    direction = open_hand_approach(hand, start.rotation)
     turn = matrix_exp(direction * angle)
     position = start.aim + np.einsum("bij,bj->bi", turn, start.position - start.aim)
     return Trials(position, np.einsum("bij,bjk->bik", turn, start.rotation), start.actuated, start.aim)

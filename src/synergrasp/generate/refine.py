@@ -37,7 +37,7 @@ import numpy as np
 
 from synergrasp._validation import as_grasp_batch, check_int, check_positive
 from synergrasp.errors import InvalidParameterError
-from synergrasp.generate.closing import approach_direction, close, hand_fingers
+from synergrasp.generate.closing import open_hand_approach, close, hand_fingers
 from synergrasp.generate.problem import GraspProblem
 from synergrasp.generate.sdf_grid import GridSignedDistance
 from synergrasp.generate.search import DEFAULT_CLEARANCE, BestGrasps, approach_clear
@@ -253,7 +253,7 @@ def _refine_batch(hand: RobotModel, obj: SignedDistanceObject, cached: SignedDis
 
     problem = GraspProblem(hand, cached, tolerances=tolerances)
     aim = np.broadcast_to(np.asarray(obj.center_of_mass, dtype=np.float64), (count, 3))
-    direction = approach_direction(hand, rotation)
+    direction = open_hand_approach(hand, rotation)
     # two unit vectors across the approach axis (object frame), for the shifted approach lines
     helper = np.eye(3)[np.argmin(np.abs(direction), axis=1)]
     across_u = np.cross(direction, helper)

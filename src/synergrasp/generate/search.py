@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from synergrasp.generate.closing import approach, approach_direction
+from synergrasp.generate.closing import approach, open_hand_approach
 from synergrasp.generate.problem import GraspProblem
 from synergrasp.generate.solver import solve
 from synergrasp.generate.trials import Trials
@@ -53,7 +53,7 @@ def back_off(hand: RobotModel, obj: SignedDistanceObject, position: np.ndarray, 
     body_position = np.einsum("bij,bnj->bni", rotation, poses.position)
     body_rotation = np.einsum("bij,bnjk->bnik", rotation, poses.rotation)
     offsets = points_in_object_frame(body_position, body_rotation, samples.body, samples.local)
-    direction = approach_direction(hand, rotation)
+    direction = open_hand_approach(hand, rotation)
     moved = np.zeros(len(position))
     # A sample's signed distance falls by at most the distance moved since it was last measured (1-Lipschitz), so a
     # sample whose last value less that move is >= clearance can be neither short of the clearance nor the smallest
