@@ -163,7 +163,9 @@ class RgbdRenderer:
         best view after ``attempts``)."""
         palm = self.data.site("palm")
         centre, normal = palm.xpos.copy(), palm.xmat.reshape(3, 3)[:, 2].copy()
-        best, best_count = None, -1
+        level = normal - normal[2] * np.array([0.0, 0.0, 1.0])  # the fallback: the palm's normal made level
+        level = level / np.linalg.norm(level) if np.linalg.norm(level) > 1e-6 else np.array([1.0, 0.0, 0.0])
+        best, best_count = centre + distance * level, -1
         for _ in range(attempts):
             axis = rng.normal(size=3)
             turn = axis_angle_matrix(axis / np.linalg.norm(axis), rng.uniform(0.0, np.radians(VIEW_CONE)))
