@@ -153,9 +153,10 @@ def test_the_shared_ycb_scans_load_as_shipped(name):
 
 
 @pytest.mark.skipif(not YCB.is_dir(), reason="the shared ecosystem objects are not on this machine")
-def test_generate_and_validate_run_on_a_shipped_ycb_scan(tmp_path, capsys):
-    mesh = YCB / "006_mustard_bottle" / "006_mustard_bottle.obj"
-    out = tmp_path / "mustard.h5"
+@pytest.mark.parametrize("name", ["005_tomato_soup_can", "006_mustard_bottle"])
+def test_generate_and_validate_run_on_a_shipped_ycb_scan(tmp_path, capsys, name):
+    mesh = YCB / name / f"{name}.obj"
+    out = tmp_path / f"{name}.h5"
     assert main(["generate", "--hand", "barrett", "--object", str(mesh), "--positions", "1", "--orientations", "6",
                  "--restarts", "1", "--workers", "1", "--quiet", "--out", str(out)]) == 0
     assert "note:" in capsys.readouterr().err  # what was repaired is said
