@@ -135,6 +135,13 @@ def test_an_object_mjcf_and_urdf_give_the_body_its_surface_and_its_collision_pie
         pieces = obj.mujoco_geoms()
         assert len(pieces) == 1
         np.testing.assert_allclose(np.ptp(pieces[0].vertices, axis=0), 0.08, atol=1e-9)
+    # a URDF origin's rpy turns about the fixed axes: yaw 90 degrees puts a box's x extent along y
+    (tmp_path / "turned.urdf").write_text(
+        '<robot name="bar"><link name="base"><collision><origin xyz="0 0 0.01" rpy="0 0 1.5707963267948966"/>'
+        '<geometry><box size="0.06 0.02 0.01"/></geometry></collision></link></robot>')
+    bar = get_object(str(tmp_path / "turned.urdf"))
+    np.testing.assert_allclose(bar.aabb.lower, [-0.01, -0.03, 0.005], atol=1e-9)
+    np.testing.assert_allclose(bar.aabb.upper, [0.01, 0.03, 0.015], atol=1e-9)
     (tmp_path / "two.urdf").write_text('<robot name="x"><link name="a"><visual><geometry><box size="1 1 1"/>'
                                       '</geometry></visual></link><link name="b"><visual><geometry>'
                                       '<box size="1 1 1"/></geometry></visual></link></robot>')

@@ -1,5 +1,5 @@
 """RGB-D frames of the marked human hand (``demonstrate --rgbd``) and the marker tracker (``track``): known answers
-(a sphere's centre from its front surface, MuJoCo's own camera model), fingertip accuracy against the rendered
+(a sphere's centre from its front surface, MuJoCo's own camera model and colours), fingertip accuracy against the rendered
 truth, the whole chain through ``map`` against the error-free demonstrations, and bad frames folders."""
 
 from __future__ import annotations
@@ -9,7 +9,6 @@ import shutil
 from dataclasses import replace
 from pathlib import Path
 
-import matplotlib.colors
 import numpy as np
 import pytest
 
@@ -39,13 +38,7 @@ def _scenes(root: Path) -> list[dict]:
             for k in range(DEMONSTRATIONS)]
 
 
-def test_the_hue_is_matplotlibs_and_a_sphere_centre_is_found_from_its_front_cap():
-    rgb = np.random.default_rng(0).integers(0, 256, (50, 40, 3)).astype(np.uint8)
-    hue, saturation, value = _hsv(rgb)
-    reference = matplotlib.colors.rgb_to_hsv(rgb / 255.0)
-    np.testing.assert_allclose(hue, 360.0 * reference[..., 0], atol=1e-9)
-    np.testing.assert_allclose(saturation, reference[..., 1], atol=1e-12)
-    np.testing.assert_allclose(value, reference[..., 2], atol=1e-12)
+def test_a_sphere_centre_is_found_from_its_front_cap():
     centre = np.array([0.02, -0.03, 0.6])
     directions = np.random.default_rng(1).normal(size=(200, 3))
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
@@ -89,14 +82,12 @@ def test_the_tracker_finds_the_fingertips_to_a_few_millimetres_at_half_a_metre_a
 
 @pytest.mark.slow
 def test_demonstrate_rgbd_track_map_maps_as_well_as_the_error_free_demonstrations(session):
-    from synergrasp.demonstration.folder import _rows
-
     demo = read_hand_recording(session / "demo" / "hand_demonstrations.h5")
     tracked = read_hand_recording(session / "tracked" / "hand_demonstrations.h5")
     # the grasps the tracker saw whole (a grasp with a marker hidden in every frame is left out), error-free
     kept = [demo.arm_recording.index(Path(name).name) for name in tracked.arm_recording]
     assert len(kept) >= DEMONSTRATIONS - 2
-    demo, scenes = _rows(demo, kept), [_scenes(session)[k] for k in kept]
+    demo, scenes = demo.select(kept), [_scenes(session)[k] for k in kept]
     truth = replace(demo, fingertips=np.array([s["truth"]["fingertips_object"] for s in scenes]),
                     palm_position=np.array([s["truth"]["palm_position_object"] for s in scenes]),
                     palm_quaternion=np.array([s["truth"]["palm_quaternion_object"] for s in scenes]),

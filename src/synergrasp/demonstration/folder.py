@@ -33,7 +33,7 @@ from synergrasp.demonstration.human_arm import palm_in_hand
 from synergrasp.demonstration.mvnx import MvnxRecording, read_mvnx
 from synergrasp.errors import FileFormatError, InvalidParameterError
 from synergrasp.io.demonstration import read_hand_recording
-from synergrasp.io.recording import GRASP_TYPES, HandRecording
+from synergrasp.io.recording import GRASP_TYPES, HandRecording, concatenate_recordings
 from synergrasp.spatial import quat_to_matrix
 
 HAND_FILE = "hand_demonstrations.h5"
@@ -56,32 +56,6 @@ class Demonstrations:
     hand: HandRecording
     arms: tuple[MvnxRecording, ...]
     palm_disagreement: np.ndarray
-
-
-def _rows(recording: HandRecording, rows: list[int]) -> HandRecording:
-    """The rows ``rows`` of a hand recording, in that order."""
-    values = {}
-    for name, value in vars(recording).items():
-        if value is None:
-            values[name] = None
-        elif isinstance(value, tuple):
-            values[name] = tuple(value[row] for row in rows)
-        else:
-            values[name] = np.asarray(value)[rows]
-    return HandRecording(**values)
-
-
-def _concatenate(parts: list[HandRecording]) -> HandRecording:
-    values = {}
-    for name, first in vars(parts[0]).items():
-        items = [getattr(part, name) for part in parts]
-        if any(item is None for item in items):
-            values[name] = None
-        elif isinstance(first, tuple):
-            values[name] = tuple(x for item in items for x in item)
-        else:
-            values[name] = np.concatenate([np.asarray(item) for item in items])
-    return HandRecording(**values)
 
 
 def _manifest(directory: Path) -> tuple[HandRecording, tuple[MvnxRecording, ...]]:
@@ -107,7 +81,7 @@ def _manifest(directory: Path) -> tuple[HandRecording, tuple[MvnxRecording, ...]
         if not isinstance(row, int) or not 0 <= row < len(files[hand_path]):
             raise FileFormatError(f"{where}: hand_row {row!r} is not a row of {hand_path} "
                                   f"({len(files[hand_path])} rows)")
-        hand = _rows(files[hand_path], [row])
+        hand = files[hand_path].select([row])
         if hand.object_spec[0] and hand.object_spec[0] != entry["object"]:
             raise FileFormatError(f"{where}: the hand file's row is of {hand.object_spec[0]!r}, the manifest says "
                                   f"{entry['object']!r}")
@@ -124,7 +98,7 @@ def _manifest(directory: Path) -> tuple[HandRecording, tuple[MvnxRecording, ...]
             except InvalidParameterError as error:
                 raise FileFormatError(f"{where}: {error}") from None
         arms.append(arm)
-    return _concatenate(hands), tuple(arms)
+    return concatenate_recordings(hands), tuple(arms)
 
 
 def palm_disagreement(hand: HandRecording, arms: tuple[MvnxRecording, ...]) -> np.ndarray:

@@ -76,21 +76,15 @@ class Intrinsics:
         return np.stack([(u - self.cx) / self.fx * depth, (v - self.cy) / self.fy * depth, depth], axis=-1)
 
 
-def _hsv_to_rgb(hue: float) -> tuple[float, float, float]:
-    """Full saturation and value at ``hue`` [deg]."""
-    sector, fraction = divmod(hue / 60.0, 1.0)
-    rising, falling = fraction, 1.0 - fraction
-    return [(1, rising, 0), (falling, 1, 0), (0, 1, rising), (0, falling, 1), (rising, 0, 1), (1, 0, falling)][
-        int(sector) % 6]
-
-
 def marked_hand_xml(hand_length: float) -> str:
     """The human hand model with its markers (visual only: they collide with nothing), as MJCF text."""
+    from matplotlib.colors import hsv_to_rgb
+
     spec = mujoco.MjSpec.from_string(human_hand_xml(hand_length))
     for name, hue in MARKERS:
         site = spec.site(PALM_SITES.get(name, name))
         site.parent.add_geom(name=f"marker_{name}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[MARKER_RADIUS, 0, 0],
-                             pos=site.pos, rgba=[*_hsv_to_rgb(hue), 1.0], contype=0, conaffinity=0)
+                             pos=site.pos, rgba=[*hsv_to_rgb([hue / 360.0, 1.0, 1.0]), 1.0], contype=0, conaffinity=0)
     return spec.to_xml()
 
 

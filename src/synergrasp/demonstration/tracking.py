@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import mujoco
@@ -66,15 +67,11 @@ class TrackedHand:
 
 
 def _hsv(colour: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Hue [deg], saturation and value of an RGB uint8 image."""
-    rgb = colour.astype(np.float64) / 255.0
-    value = rgb.max(axis=2)
-    spread = value - rgb.min(axis=2)
-    saturation = np.where(value > 0, spread / np.where(value > 0, value, 1.0), 0.0)
-    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
-    safe = np.where(spread > 0, spread, 1.0)
-    hue = np.select([value == r, value == g], [(g - b) / safe % 6.0, (b - r) / safe + 2.0], (r - g) / safe + 4.0)
-    return 60.0 * hue, saturation, value
+    """Hue [deg], saturation and value of an RGB uint8 image (matplotlib's conversion)."""
+    from matplotlib.colors import rgb_to_hsv
+
+    hsv = rgb_to_hsv(colour / 255.0)
+    return 360.0 * hsv[..., 0], hsv[..., 1], hsv[..., 2]
 
 
 def _sphere_centre(points: np.ndarray, radius: float) -> np.ndarray:
@@ -128,14 +125,18 @@ def detect_markers(colour: np.ndarray, depth: np.ndarray, intrinsics: Intrinsics
     return centres, confidence
 
 
+@lru_cache(maxsize=32)
 def palm_marker_layout(hand_length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The three palm markers' centres (3, 3) [m] in the hand model's root frame, and its palm site's position (3,)
-    and axes (3, 3) there."""
+    and axes (3, 3) there (computed once per hand length; read-only)."""
     model = mujoco.MjModel.from_xml_string(marked_hand_xml(hand_length))
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
-    markers = np.array([data.geom(f"marker_{name}").xpos for name in PALM_SITES])
-    return markers, data.site("palm").xpos.copy(), data.site("palm").xmat.reshape(3, 3).copy()
+    layout = (np.array([data.geom(f"marker_{name}").xpos for name in PALM_SITES]), data.site("palm").xpos.copy(),
+              data.site("palm").xmat.reshape(3, 3).copy())
+    for array in layout:
+        array.flags.writeable = False
+    return layout
 
 
 def _rigid_fit(model_points: np.ndarray, observed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -75,8 +75,7 @@ class GridSignedDistance:
             return cls(obj=obj, origin=lower, spacing=spacing, values=_exact(obj, grid.reshape(-1, 3)).reshape(shape))
         coarse = grid[::2, ::2, ::2]
         coarse_values = _exact(obj, coarse.reshape(-1, 3)).reshape(coarse.shape[:3])
-        nearest = tuple(np.minimum((np.arange(n) + 1) // 2, m - 1)[index]
-                        for n, m, index in zip(shape, coarse.shape[:3], np.ix_(*(np.arange(n) for n in shape))))
+        nearest = np.ix_(*(np.minimum((np.arange(n) + 1) // 2, m - 1) for n, m in zip(shape, coarse.shape[:3])))
         centre_values = coarse_values[nearest]
         offset = np.linalg.norm(grid - coarse[nearest], axis=-1)
         bound = np.abs(centre_values) - offset - float(getattr(obj, "distance_error_bound", 0.0))

@@ -7,7 +7,7 @@ recordings (Xsens MVN: right-handed, z up) and links a row to its MVNX file.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -94,3 +94,25 @@ class HandRecording:
 
     def __len__(self) -> int:
         return len(self.object_spec)
+
+    def select(self, rows: list[int] | np.ndarray) -> HandRecording:
+        """The rows ``rows`` (integer indices, in that order)."""
+        return concatenate_recordings([self], rows)
+
+
+def concatenate_recordings(parts: list[HandRecording], rows: list[int] | np.ndarray | None = None) -> HandRecording:
+    """The rows of ``parts`` one after another (optional fields kept only when every part has them), then the rows
+    ``rows`` of that (default: all)."""
+    values = {}
+    for item in fields(HandRecording):
+        columns = [getattr(part, item.name) for part in parts]
+        if any(column is None for column in columns):
+            values[item.name] = None
+            continue
+        if isinstance(columns[0], tuple):
+            joined = tuple(x for column in columns for x in column)
+            values[item.name] = joined if rows is None else tuple(joined[row] for row in rows)
+        else:
+            joined = np.concatenate([np.asarray(column) for column in columns])
+            values[item.name] = joined if rows is None else joined[np.asarray(rows, dtype=np.int64)]
+    return HandRecording(**values)

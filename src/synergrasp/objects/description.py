@@ -73,16 +73,14 @@ def _mjcf_geoms(path: Path) -> tuple[list[GeomRecord], list[GeomRecord]]:
 
 
 def _urdf_pose(element: ElementTree.Element | None) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """(position, quat w-x-y-z) of a URDF ``<origin xyz rpy>`` (fixed-axis roll, pitch, yaw)."""
+    """(position, quat w-x-y-z) of a URDF ``<origin xyz rpy>`` (roll, pitch, yaw about the fixed x, y, z axes)."""
+    from scipy.spatial.transform import Rotation
+
     if element is None:
         return (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)
     xyz = [float(v) for v in element.get("xyz", "0 0 0").split()]
-    roll, pitch, yaw = (float(v) for v in element.get("rpy", "0 0 0").split())
-    cr, sr, cp, sp, cy, sy = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
-    rotation = np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                         [-sp, cp * sr, cp * cr]])
-    return tuple(xyz), tuple(matrix_to_quat(rotation))
+    rpy = [float(v) for v in element.get("rpy", "0 0 0").split()]
+    return tuple(xyz), tuple(Rotation.from_euler("xyz", rpy).as_quat(scalar_first=True))
 
 
 def _urdf_mesh_file(path: Path, filename: str) -> Path:
