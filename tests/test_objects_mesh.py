@@ -38,7 +38,6 @@ def test_mesh_sdf_matches_trimesh_and_brute_force():
     np.testing.assert_allclose(np.abs(distance[:100]), brute, atol=1e-12)
     np.testing.assert_array_equal(distance < 0, torus.contains(points))
     np.testing.assert_allclose(np.linalg.norm(gradient, axis=1), 1.0, atol=1e-9)
-    assert 0 < mesh.distance_error_bound < 0.01
 
 
 def test_mesh_gradient_matches_finite_differences():

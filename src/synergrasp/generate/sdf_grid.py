@@ -25,7 +25,7 @@ GRID_SPACING = 1.5e-3
 GRID_PADDING = 0.03
 """[m] how far the grid reaches beyond the object's bounding box."""
 MESH_BAND = 0.01
-"""[m] for a mesh (whose exact signed distance costs a KD-tree search a point), only nodes that may lie nearer the
+"""[m] for a mesh (whose exact signed distance costs a bounding-box tree search a point), only nodes that may lie nearer the
 surface than this get the exact value; see :meth:`GridSignedDistance.build`."""
 _BUILD_CHUNK = 200_000
 
@@ -55,9 +55,8 @@ class GridSignedDistance:
 
         ``band`` [m] (default: :data:`MESH_BAND` for a :class:`~synergrasp.objects.mesh.Mesh`, else None, every node
         exact): the exact signed distance is taken on every second node along each axis, and a node whose nearest
-        such node ``c`` has ``|d(c)| - e - |x - c| >= band`` (so it lies at least ``band`` from the surface, on
-        ``c``'s side: the distance is 1-Lipschitz; ``e`` is the object's ``distance_error_bound``, how much too large
-        an uncertified far value may be) keeps that lower bound with ``c``'s sign; the rest get exact values. The
+        such node ``c`` has ``|d(c)| - |x - c| >= band`` (so it lies at least ``band`` from the surface, on ``c``'s
+        side: the distance is 1-Lipschitz) keeps that lower bound with ``c``'s sign; the rest get exact values. The
         loops read nodes that far only to step toward the object (sphere tracing), which a lower bound never
         overshoots."""
         from synergrasp.objects.mesh import Mesh
@@ -78,7 +77,7 @@ class GridSignedDistance:
         nearest = np.ix_(*(np.minimum((np.arange(n) + 1) // 2, m - 1) for n, m in zip(shape, coarse.shape[:3])))
         centre_values = coarse_values[nearest]
         offset = np.linalg.norm(grid - coarse[nearest], axis=-1)
-        bound = np.abs(centre_values) - offset - float(getattr(obj, "distance_error_bound", 0.0))
+        bound = np.abs(centre_values) - offset
         near = bound < band
         values = np.where(near, 0.0, np.sign(centre_values) * bound)
         values[near] = _exact(obj, grid[near])

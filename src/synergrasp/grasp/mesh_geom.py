@@ -42,8 +42,6 @@ MAX_MESH_VERTICES = 1_000_000
 """Largest vertex count of a mesh collision geom."""
 DENSE_SHARE = 0.25
 """Share of the covering radius spent on the dense points (the rest on the thinning)."""
-QUERY_EDGE = 4e-3
-"""[m] longest triangle edge of the closest-point query structure (sets its certificate's radius)."""
 _BISECT_CHUNK = 4096
 """Triangles bisected at once (bounds the memory of a large triangle's refinement)."""
 
@@ -146,7 +144,7 @@ class MeshGeometry:
 
     @cached_property
     def _field(self) -> MeshDistanceField:
-        return MeshDistanceField(self.vertices, self.faces, QUERY_EDGE)
+        return MeshDistanceField(self.vertices, self.faces)
 
     def surface_samples(self, covering: float) -> np.ndarray:
         """(n, 3) [m] surface points, every point of the surface within ``covering`` [m] of one of them and the

@@ -25,9 +25,6 @@ if TYPE_CHECKING:  # trimesh is imported where it is used: it takes seconds to l
 
 MESH_FORMATS = ("obj", "stl", "ply")
 """File formats :meth:`Mesh.from_file` reads."""
-RELATIVE_MAX_EDGE = 1.0 / 60.0
-"""Default longest triangle edge of the signed-distance query structure, as a fraction of the bounding-box
-diagonal (it sets the error bound of far, uncertified points; near the surface the distance is exact)."""
 CONVEXITY_TOLERANCE = 1e-4
 """A mesh counts as convex when its convex hull is larger by at most this fraction of its volume."""
 VOLUME_GRID = 32
@@ -48,14 +45,11 @@ class Mesh(GraspObject):
     """A triangle-mesh solid: ``vertices`` (V, 3) [m, object frame], ``faces`` (F, 3) int (counter-clockwise seen
     from outside), repaired as :func:`~synergrasp.objects.mesh_repair.repair_surface` says (:attr:`repairs`). A
     surface that stays open (:attr:`closed` False) or has several shells is the solid its winding number encloses.
-    ``source`` names where it came from (a file path, for messages). ``max_edge`` [m] is the longest triangle edge of
-    the signed-distance query structure (default: :data:`RELATIVE_MAX_EDGE` of the bounding-box diagonal).
+    ``source`` names where it came from (a file path, for messages).
 
     Signed distance: exact (closest point on the closest triangle; sign from angle-weighted pseudo-normals, or from
-    the winding number as above) for every point it can certify, which includes all points near the surface;
-    elsewhere, far from it, at most :attr:`distance_error_bound` too large (see
-    :mod:`synergrasp.objects.mesh_distance`). The distance is to the surface there is: a hole's missing patch is
-    inside the solid but not part of its surface.
+    the winding number as above; :mod:`synergrasp.objects.mesh_distance`). The distance is to the surface there is:
+    a hole's missing patch is inside the solid but not part of its surface.
     MuJoCo: one mesh geom if the mesh is convex, else one per CoACD convex piece (never the hull of a
     non-convex mesh), or one per given convex piece (``pieces``: vertices (V, 3) [m], faces (F, 3), each convex;
     the decomposition an object ships with).
@@ -64,7 +58,6 @@ class Mesh(GraspObject):
     vertices: np.ndarray
     faces: np.ndarray
     source: str = "<arrays>"
-    max_edge: float | None = None
     pieces: tuple[tuple[np.ndarray, np.ndarray], ...] | None = field(default=None, repr=False)
     _solid: trimesh.Trimesh = field(init=False, repr=False)
     closed: bool = field(init=False)
@@ -99,21 +92,19 @@ class Mesh(GraspObject):
             if enclosure < MIN_ENCLOSURE:
                 raise MeshError(f"mesh {self.source} is too open to tell its inside (mean winding number "
                                 f"{enclosure:.2f} over what it encloses, under {MIN_ENCLOSURE})")
-        if self.max_edge is not None:
-            object.__setattr__(self, "max_edge", check_positive("max_edge", self.max_edge))
 
     def __repr__(self) -> str:
         return f"Mesh(source={self.source!r}, vertices={len(self.vertices)}, faces={len(self.faces)})"
 
     # ------------------------------------------------------------------------------------------ constructors
     @classmethod
-    def from_trimesh(cls, mesh: trimesh.Trimesh, source: str = "<trimesh>", max_edge: float | None = None) -> Mesh:
+    def from_trimesh(cls, mesh: trimesh.Trimesh, source: str = "<trimesh>") -> Mesh:
         """A Mesh from a trimesh mesh (repaired if needed; MeshError if it is not a solid)."""
-        return cls(np.asarray(mesh.vertices), np.asarray(mesh.faces), source=source, max_edge=max_edge)
+        return cls(np.asarray(mesh.vertices), np.asarray(mesh.faces), source=source)
 
     @classmethod
     def from_file(
-        cls, path: str | os.PathLike, *, scale: float = 1.0, recenter: str = "none", max_edge: float | None = None
+        cls, path: str | os.PathLike, *, scale: float = 1.0, recenter: str = "none"
     ) -> Mesh:
         """Load an OBJ, STL or PLY file as a solid.
 
@@ -142,7 +133,7 @@ class Mesh(GraspObject):
             raise MeshError(f"mesh file {path} holds no triangles")
         mesh = loaded.copy()
         mesh.apply_scale(scale)
-        solid = cls.from_trimesh(mesh, source=str(path), max_edge=max_edge)
+        solid = cls.from_trimesh(mesh, source=str(path))
         if recenter == "none":
             return solid
         centre = solid.aabb.center if recenter == "bbox" else solid.center_of_mass
@@ -151,8 +142,7 @@ class Mesh(GraspObject):
     # ----------------------------------------------------------------------------------------- signed distance
     @cached_property
     def _field(self) -> MeshDistanceField:
-        max_edge = self.max_edge or RELATIVE_MAX_EDGE * float(np.linalg.norm(np.ptp(self.vertices, axis=0)))
-        return MeshDistanceField(self.vertices, self.faces, max_edge, winding=self._winding)
+        return MeshDistanceField(self.vertices, self.faces, winding=self._winding)
 
     @cached_property
     def _winding(self) -> WindingNumber | None:
@@ -174,11 +164,6 @@ class Mesh(GraspObject):
         if not inside.any():
             return 0.0, np.zeros(3), 0.0
         return float(inside.sum() * np.prod(cell)), centres[inside].mean(axis=0), float(winding[inside].mean())
-
-    @property
-    def distance_error_bound(self) -> float:
-        """[m] worst-case excess of an uncertified (far from the surface) signed-distance magnitude."""
-        return self._field.error_bound
 
     def _sdf_flat(self, points: np.ndarray) -> np.ndarray:
         return self._field.query(points)[0]
@@ -230,8 +215,7 @@ class Mesh(GraspObject):
         mesh.apply_transform(transform)
         pieces = None if self.pieces is None else tuple(
             (v @ transform[:3, :3].T + transform[:3, 3], f) for v, f in self.pieces)
-        moved = Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces), source=self.source, max_edge=self.max_edge,
-                     pieces=pieces)
+        moved = Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces), source=self.source, pieces=pieces)
         object.__setattr__(moved, "repairs", self.repairs)  # what was done to the file, not to the moved copy
         return moved
 

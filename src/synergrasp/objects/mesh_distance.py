@@ -1,18 +1,11 @@
 """Exact, batched signed distance to a triangle mesh: watertight, or open with its inside given by a winding number.
 
-Method: the triangles are split (for the query structure only; the surface is unchanged) until no edge is longer
-than ``max_edge``; a KD-tree over the triangle centroids proposes, for each query point, the triangles of its ``k``
-nearest centroids; the exact closest point on each candidate is computed (Ericson's region test, vectorized) and
-the nearest kept. The sign comes from the angle-weighted pseudo-normal of the closest feature (face, edge or
-vertex), exact for a watertight, consistently oriented mesh (Baerentzen and Aanaes 2005); for an open surface the
-sign is its generalized winding number's instead (:mod:`synergrasp.objects.winding`), the distance the same.
-
-Certificate: every triangle lies within ``R`` (the largest centroid-to-vertex distance) of its centroid, so if the
-k-th nearest centroid lies farther than ``d + R`` (d the best candidate distance) no other triangle can be closer
-and the result is exact. Points within :data:`EXACT_BAND` ``* R`` of the surface that are not certified are retried
-with 4k candidates, up to :data:`MAX_CANDIDATES`. Any point left uncertified (in practice only points far from
-the surface) keeps a magnitude at most ``R`` too large, ``0 <= |d_returned| - |d_exact| <= R``, and the sign of the
-nearest candidate feature.
+Method: libigl's axis-aligned bounding-box tree (``igl.AABB``, C++) finds each query point's closest triangle and
+closest point, exactly; the closest point's feature on that triangle (face, edge or vertex) is then classified
+(Ericson's region test, vectorized) and the sign comes from the feature's angle-weighted pseudo-normal, exact for a
+watertight, consistently oriented mesh (Baerentzen and Aanaes 2005); for an open surface the sign is its generalized
+winding number's instead (:mod:`synergrasp.objects.winding`), the distance the same. Every point's distance is
+exact, near the surface or far from it.
 """
 
 from __future__ import annotations
@@ -23,13 +16,6 @@ import numpy as np
 
 if TYPE_CHECKING:
     from synergrasp.objects.winding import WindingNumber
-
-
-INITIAL_CANDIDATES = 16
-MAX_CANDIDATES = 128
-EXACT_BAND = 2.0
-"""Points closer than this many ``R`` to the surface are retried until certified exact (or MAX_CANDIDATES)."""
-_CHUNK_ROWS = 1 << 17  # candidate pairs evaluated at once (bounds the memory to a few tens of MB)
 
 
 def closest_points_on_triangles(points: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -82,91 +68,54 @@ def closest_points_on_triangles(points: np.ndarray, triangles: np.ndarray) -> tu
 
 class MeshDistanceField:
     """Signed distance to a mesh given by ``vertices`` (V, 3) [m] and ``faces`` (F, 3) (outward counter-clockwise),
-    watertight unless ``winding`` (its winding number) is given to tell inside from outside. ``max_edge`` [m]: the
-    longest triangle edge in the query structure; :attr:`error_bound` (``R`` above, about 0.6 ``max_edge``) bounds
-    the error of uncertified (far) points."""
+    watertight unless ``winding`` (its winding number) is given to tell inside from outside."""
 
-    def __init__(self, vertices: np.ndarray, faces: np.ndarray, max_edge: float,
-                 winding: WindingNumber | None = None):
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray, winding: WindingNumber | None = None):
+        import igl  # loaded here: meshes are rare, and libigl imports scipy.sparse
+
         self.winding = winding
-        import trimesh
-        vertices, faces = trimesh.remesh.subdivide_to_size(vertices, faces, max_edge=max_edge, max_iter=20)
-        self.triangles = vertices[faces]  # (F, 3, 3)
+        self.vertices = np.ascontiguousarray(vertices, dtype=np.float64)
+        self.faces = np.ascontiguousarray(faces, dtype=np.int64)
+        self.triangles = self.vertices[self.faces]  # (F, 3, 3)
         edges = self.triangles[:, [1, 2, 0]] - self.triangles  # ab, bc, ca
         face_normals = np.cross(edges[:, 0], -edges[:, 2])
-        face_normals /= np.linalg.norm(face_normals, axis=1, keepdims=True)
+        norms = np.linalg.norm(face_normals, axis=1, keepdims=True)
+        face_normals = np.divide(face_normals, norms, out=np.zeros_like(face_normals), where=norms > 0)
 
-        # angle-weighted vertex pseudo-normals
-        e_out = edges / np.linalg.norm(edges, axis=2, keepdims=True)
+        # angle-weighted vertex pseudo-normals (a zero-area face adds nothing)
+        lengths = np.linalg.norm(edges, axis=2, keepdims=True)
+        e_out = np.divide(edges, lengths, out=np.zeros_like(edges), where=lengths > 0)
         e_in = -e_out[:, [2, 0, 1]]  # from each corner to the previous corner
         angles = np.arccos(np.clip(np.einsum("fij,fij->fi", e_out, e_in), -1.0, 1.0))  # (F, 3)
-        vertex_normals = np.zeros_like(vertices)
-        np.add.at(vertex_normals, faces.ravel(), (angles[:, :, None] * face_normals[:, None, :]).reshape(-1, 3))
+        vertex_normals = np.zeros_like(self.vertices)
+        np.add.at(vertex_normals, self.faces.ravel(), (angles[:, :, None] * face_normals[:, None, :]).reshape(-1, 3))
         # edge pseudo-normals: the sum of the two adjacent face normals
-        edge_keys = np.sort(np.stack([faces, faces[:, [1, 2, 0]]], axis=2).reshape(-1, 2), axis=1)
+        edge_keys = np.sort(np.stack([self.faces, self.faces[:, [1, 2, 0]]], axis=2).reshape(-1, 2), axis=1)
         _, edge_index = np.unique(edge_keys, axis=0, return_inverse=True)
         edge_index = edge_index.ravel()
         edge_normals = np.zeros((edge_index.max() + 1, 3))
         np.add.at(edge_normals, edge_index, np.repeat(face_normals, 3, axis=0))
         # per-face table of the 7 feature normals, in the feature order of closest_points_on_triangles
         self.feature_normals = np.concatenate(
-            [face_normals[:, None], vertex_normals[faces], edge_normals[edge_index.reshape(-1, 3)]], axis=1
+            [face_normals[:, None], vertex_normals[self.faces], edge_normals[edge_index.reshape(-1, 3)]], axis=1
         )
-        centroids = self.triangles.mean(axis=1)
-        self.error_bound = float(np.max(np.linalg.norm(self.triangles - centroids[:, None], axis=2)))
-        from scipy.spatial import (
-            cKDTree,  # loaded here: meshes are rare, scipy.spatial slow to import
-        )
-
-        self.tree = cKDTree(centroids)
+        self.tree = igl.AABB()
+        self.tree.init(self.vertices, self.faces)
 
     def query(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Signed distance (n,) [m] (negative inside), closest surface points (n, 3) [m] and the unit outward
         pseudo-normal (n, 3) of the closest feature, for points (n, 3) [m]."""
-        n = len(points)
-        distance = np.empty(n)
-        closest = np.empty((n, 3))
-        normal = np.empty((n, 3))
-        pending = np.arange(n)
-        k = INITIAL_CANDIDATES
-        while len(pending):
-            k = min(k, self.tree.n)
-            last = k >= MAX_CANDIDATES or k == self.tree.n
-            d, c, nrm, certified = self._query_chunked(points[pending], k)
-            done = certified | last | (d > EXACT_BAND * self.error_bound)
-            distance[pending[done]] = d[done]
-            closest[pending[done]] = c[done]
-            normal[pending[done]] = nrm[done]
-            pending = pending[~done]
-            k *= 4
+        points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        if not len(points):
+            return np.empty(0), np.empty((0, 3)), np.empty((0, 3))
+        _, faces, _ = self.tree.squared_distance(self.vertices, self.faces, points)
+        closest, features = closest_points_on_triangles(points, self.triangles[faces])
+        distance = np.linalg.norm(points - closest, axis=1)
+        normal = self.feature_normals[faces, features]
+        norms = np.linalg.norm(normal, axis=1, keepdims=True)
+        normal = np.divide(normal, norms, out=np.zeros_like(normal), where=norms > 0)
         if self.winding is None:
             inside = np.einsum("ij,ij->i", points - closest, normal) < 0
         else:
             inside = self.winding.inside(points)
         return np.where(inside, -distance, distance), closest, normal
-
-    def _query_chunked(self, points: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        step = max(1, _CHUNK_ROWS // k)
-        parts = [self._query_candidates(points[i : i + step], k) for i in range(0, len(points), step)]
-        if not parts:
-            return np.empty(0), np.empty((0, 3)), np.empty((0, 3)), np.empty(0, dtype=bool)
-        return tuple(np.concatenate(arrays) for arrays in zip(*parts))  # type: ignore[return-value]
-
-    def _query_candidates(
-        self, points: np.ndarray, k: int
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        centroid_distance, faces = self.tree.query(points, k=k)
-        centroid_distance = centroid_distance.reshape(len(points), k)
-        faces = faces.reshape(len(points), k)  # candidate triangles (n, k)
-        repeated = np.repeat(points, k, axis=0)
-        candidate_points, features = closest_points_on_triangles(repeated, self.triangles[faces.ravel()])
-        candidate_distance = np.linalg.norm(repeated - candidate_points, axis=1).reshape(len(points), k)
-        best = np.argmin(candidate_distance, axis=1)
-        rows = np.arange(len(points))
-        flat_best = rows * k + best
-        distance = candidate_distance[rows, best]
-        best_faces = faces[rows, best]
-        normal = self.feature_normals[best_faces, features[flat_best]]
-        normal /= np.linalg.norm(normal, axis=1, keepdims=True)
-        certified = centroid_distance[:, -1] > distance + self.error_bound
-        return distance, candidate_points[flat_best], normal, certified
