@@ -189,10 +189,10 @@ def test_unknown_name_lists_the_builtins_and_bad_files_fail_clearly(tmp_path):
                                       '<general name="push" site="left_tip" gear="1 0 0 0 0 0"/>'))
     with pytest.raises(ModelError, match="actuator push has a site transmission; only joint and fixed-tendon"):
         load_robot(site)
-    # a closed chain held by a connect equality is refused: the kinematic model has no loops
+    # a connect equality that ties two fingers together is a loop no linear coupling keeps closed: refused
     loop = tmp_path / "loop.xml"
     loop.write_text(USER_HAND.replace('<equality>', '<equality><connect body1="left" body2="right" anchor="0 0 .05"/>'))
-    with pytest.raises(ModelError, match="is a connect constraint on the robot \\(a closed-chain linkage\\)"):
+    with pytest.raises(ModelError, match="does not follow its actuated joints linearly: its loops open by up to"):
         load_robot(loop)
 
 
@@ -295,3 +295,49 @@ def test_a_shipped_allegro_gets_its_frames_from_a_sidecar_alone(tmp_path):
     expected = (data.site_xpos[[hand.mj_model.site(s).id for s in hand.fingertip_sites]] - data.xpos[root]) \
         @ data.xmat[root].reshape(3, 3)
     np.testing.assert_allclose(ours, expected, atol=1e-9)
+
+
+def test_a_sidecar_named_on_the_command_line_goes_with_the_hand_into_its_grasp_file(tmp_path, capsys):
+    """``--sidecar`` names a sidecar that lies anywhere; the grasp file stores the hand as ``HAND?sidecar=PATH``,
+    both paths relative to the file, so a later command (here after the whole folder moved) loads the same hand."""
+    import json
+    import shutil
+
+    from synergrasp.cli import main
+    from synergrasp.io import read_grasps
+
+    project = tmp_path / "project"
+    (project / "hands").mkdir(parents=True)
+    (project / "hands" / "right_hand.xml").write_text(USER_HAND)
+    (project / "config").mkdir()
+    (project / "config" / "mine.toml").write_text('palm_site = "palm_centre"\n')
+    hand, sidecar = str(project / "hands" / "right_hand.xml"), str(project / "config" / "mine.toml")
+    assert main(["robots", "--hand", hand, "--sidecar", sidecar, "--json"]) == 0
+    described = json.loads(capsys.readouterr().out)
+    assert described["palm"]["site"] == "palm_centre" and described["sidecar"] == sidecar
+    assert load_robot(hand).palm_site == PALM_SITE  # without it: the inferred palm
+    out = project / "data" / "grasps.h5"
+    out.parent.mkdir()
+    assert main(["generate", "--hand", hand, "--sidecar", sidecar, "--object", "sphere:diameter=0.05",
+                 "--positions", "1", "--orientations", "2", "--workers", "1", "--quiet", "--out", str(out)]) == 0
+    capsys.readouterr()
+    import h5py
+    with h5py.File(out) as stored:
+        assert stored.attrs["hand"] == "../hands/right_hand.xml?sidecar=../config/mine.toml"
+    shutil.move(project, tmp_path / "moved")
+    moved = read_grasps(tmp_path / "moved" / "data" / "grasps.h5")
+    assert moved.hand == f"{tmp_path / 'moved' / 'hands' / 'right_hand.xml'}?sidecar={tmp_path / 'moved' / 'config' / 'mine.toml'}"
+    assert load_robot(moved.hand).palm_site == "palm_centre"
+    assert main(["robots", "--sidecar", sidecar]) == 2
+    assert "--sidecar needs --hand" in capsys.readouterr().err
+
+
+def test_a_builtin_hand_takes_a_sidecar_of_its_own_and_the_builtin_is_unchanged(tmp_path):
+    sidecar = tmp_path / "barrett_free_spread.toml"
+    builtin = (Path(load_robot("barrett").mjcf_path).with_suffix(".toml")).read_text()
+    sidecar.write_text(builtin.replace('posture_actuators = ["spread"]', "posture_actuators = []"))
+    mine = load_robot("barrett", sidecar=sidecar)
+    assert mine.posture_actuators == () and load_robot("barrett").posture_actuators == ("spread",)
+    assert load_robot(f"barrett?sidecar={sidecar}").posture_actuators == ()
+    with pytest.raises(ModelError, match="already names a sidecar"):
+        load_robot(f"barrett?sidecar={sidecar}", sidecar=sidecar)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from synergrasp.cli.output import print_json, progress
+from synergrasp.cli.output import add_sidecar_argument, print_json, progress
 from synergrasp.errors import InvalidParameterError
 
 FORMATS = ("dexgraspbench",)
@@ -26,6 +26,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--format", choices=FORMATS, default="dexgraspbench", help="the dataset's format")
     parser.add_argument("--hand", required=True, help="the hand the records are of: its MJCF path (the benchmark's "
                         "hand XML) or a built-in name")
+    add_sidecar_argument(parser)
     parser.add_argument("--root", metavar="ROOT", help="folder the records' relative object paths start from "
                         "(default: the nearest folder above DIR where they exist)")
     parser.add_argument("--no-check", action="store_true", help="skip our exact checks (feasible stays False)")

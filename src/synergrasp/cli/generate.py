@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from synergrasp.cli.output import add_sidecar_argument
 from synergrasp.errors import InvalidParameterError
 
 EXIT_INTERRUPTED = 130
@@ -20,6 +21,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--hand", default="barrett",
                         help="built-in hand, MJCF path or menagerie:NAME[/ENTRY] (default barrett)")
+    add_sidecar_argument(parser)
     parser.add_argument("--object", default="spray_flask", help="built-in object, spec or mesh path (default spray_flask)")
     parser.add_argument("--positions", type=int, default=5, help="start positions (default %(default)s)")
     parser.add_argument("--orientations", type=int, default=637, help="start orientations (default %(default)s)")

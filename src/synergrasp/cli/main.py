@@ -10,7 +10,7 @@ import threading
 from collections.abc import Sequence
 
 from synergrasp import __version__
-from synergrasp.errors import SynergraspError
+from synergrasp.errors import InvalidParameterError, SynergraspError
 
 EXIT_OK = 0
 EXIT_USAGE = 2
@@ -58,6 +58,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _fold_sidecar(args: argparse.Namespace) -> None:
+    """``--hand H --sidecar S`` -> ``args.hand = "H?sidecar=S"`` (the spec every reader of the hand loads)."""
+    if getattr(args, "sidecar", None) is None:
+        return
+    if args.hand is None:
+        raise InvalidParameterError("--sidecar needs --hand: the hand the sidecar describes")
+    from synergrasp.robots.model import with_sidecar
+
+    args.hand = with_sidecar(args.hand, args.sidecar)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
     parser = build_parser()
@@ -67,6 +78,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USAGE
     previous = _interrupt_on_terminate()
     try:
+        _fold_sidecar(args)
         return int(args.handler(args) or EXIT_OK)
     except SynergraspError as error:
         print(f"synergrasp {args.command}: error: {error}", file=sys.stderr)

@@ -6,13 +6,14 @@ import argparse
 
 import numpy as np
 
-from synergrasp.cli.output import print_json
+from synergrasp.cli.output import add_sidecar_argument, print_json
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("map", help="map human demonstrations onto a robot hand and arm")
     parser.add_argument("directory", help="folder written by 'synergrasp demonstrate' (hand_demonstrations.h5 + MVNX)")
     parser.add_argument("--hand", default="schunk_svh")
+    add_sidecar_argument(parser)
     parser.add_argument("--arm", default="kuka_lwr4")
     parser.add_argument("--out", required=True, help="robot grasp file (.h5)")
     parser.add_argument("--workers", type=int, default=None, help="processes placing the grasps (default: all cores)")

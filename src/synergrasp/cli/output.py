@@ -1,7 +1,8 @@
-"""Printing helpers shared by the subcommands: JSON, aligned tables, and progress on stderr."""
+"""Helpers shared by the subcommands: the ``--sidecar`` option, JSON, aligned tables, and progress on stderr."""
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 from collections.abc import Sequence
@@ -10,6 +11,13 @@ from typing import TextIO
 import numpy as np
 
 from synergrasp.progress import Console, Progress
+
+
+def add_sidecar_argument(parser: argparse.ArgumentParser) -> None:
+    """``--sidecar FILE``: the hand's sidecar, instead of the one beside its MJCF file (main folds it into
+    ``--hand`` as ``HAND?sidecar=FILE``, the spec files store)."""
+    parser.add_argument("--sidecar", metavar="FILE.toml",
+                        help="the hand's sidecar (default: HAND.synergrasp.toml or HAND.toml beside its MJCF file)")
 
 
 def _jsonable(value: object) -> object:

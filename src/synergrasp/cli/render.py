@@ -6,6 +6,7 @@ import argparse
 
 import numpy as np
 
+from synergrasp.cli.output import add_sidecar_argument
 from synergrasp.errors import InvalidParameterError
 
 
@@ -18,6 +19,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--hand", help="built-in hand name, MJCF path or menagerie:NAME[/ENTRY] "
                         "(default: the grasp file's hand)")
+    add_sidecar_argument(parser)
     parser.add_argument("--object", help="built-in object, spec (sphere:diameter=0.06) or mesh path")
     parser.add_argument("--joints", type=float, nargs="+", metavar="Q",
                         help="joint values [rad], all joints in MJCF order, or the actuated ones only")

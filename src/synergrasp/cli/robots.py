@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from synergrasp.cli.output import print_json, print_table
+from synergrasp.cli.output import add_sidecar_argument, print_json, print_table
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -16,6 +16,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "actuators are held), the palm frame and approach axis at the open hand (root body frame), fingertip and "
         "contact sites, the sidecar's traits, the joints above the root (held) and what was inferred from the MJCF.")
     parser.add_argument("--hand", help="a built-in name, an MJCF path or menagerie:NAME[/ENTRY] to describe")
+    add_sidecar_argument(parser)
     parser.add_argument("--json", action="store_true", help="print JSON instead of text")
     parser.set_defaults(handler=run_robots)
 
@@ -53,9 +54,13 @@ def robot_description(name: str) -> dict:
     couplings = [{"joint": model.joint_names[j], "follows": model.actuated_names[leader[j]],
                   "gain": float(model.coupling[j, leader[j]]), "offset": float(model.coupling_offset[j])}
                  for j in range(model.nj) if j not in model.actuated_joints]
-    description: dict = {"name": name, "kind": model.kind, "mjcf": str(model.mjcf_path), "root_body": model.root_body,
+    description: dict = {"name": name, "kind": model.kind, "mjcf": str(model.mjcf_path),
+                         "sidecar": None if model.sidecar_path is None else str(model.sidecar_path),
+                         "root_body": model.root_body,
                          "mount_joints": list(model.mount_joints), "inferred": list(model.inferred),
-                         "joints": joints, "actuated": list(model.actuated_names), "couplings": couplings}
+                         "joints": joints, "actuated": list(model.actuated_names), "couplings": couplings,
+                         "linkage": None if model.linkage_closure is None else {
+                             "equalities": list(model.linkage_equalities), "closure_m": model.linkage_closure}}
     if model.kind == "arm":
         return {**description, "flange_site": model.flange_site}
     direction = closing_directions(model)
@@ -78,6 +83,7 @@ def robot_description(name: str) -> dict:
 
 def _print_description(d: dict) -> None:
     print(f"{d['name']} ({d['kind']}): {d['mjcf']}, root body {d['root_body']}")
+    print(f"sidecar: {d['sidecar'] or 'none (everything it could say is inferred from the MJCF)'}")
     if d["mount_joints"]:
         print(f"mount (above the root, held at the MJCF's rest pose): {', '.join(d['mount_joints'])}")
     if d["inferred"]:
@@ -87,6 +93,10 @@ def _print_description(d: dict) -> None:
     if d["couplings"]:
         print_table([(c["joint"], c["follows"], f"{c['gain']:g}", f"{c['offset']:g}") for c in d["couplings"]],
                     ("coupled joint", "follows", "gain", "offset"))
+    if d["linkage"] is not None:
+        print(f"closed-chain linkage: {', '.join(d['linkage']['equalities'])}; the couplings above are its free "
+              f"motion, fitted from MuJoCo's equilibrium (loops open by at most "
+              f"{d['linkage']['closure_m'] * 1e3:.3f} mm under them)")
     if "actuators" not in d:
         print(f"flange site: {d['flange_site']}")
         return

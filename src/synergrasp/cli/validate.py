@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from synergrasp.cli.output import progress, print_json
+from synergrasp.cli.output import add_sidecar_argument, print_json, progress
 from synergrasp.errors import InvalidParameterError
 
 
@@ -31,6 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     parser.add_argument("--hand", help="built-in hand name, MJCF path or menagerie:NAME[/ENTRY] "
                         "(default: the file's hand)")
+    add_sidecar_argument(parser)
     parser.add_argument("--object", help="built-in object, spec or mesh path (default: the file's object)")
     parser.add_argument("--friction", type=float,
                         help=f"object friction coefficient (default {defaults.friction:g})")

@@ -2,7 +2,7 @@
 
 A grasp or model file names its hand and object as the command line did: a built-in name (``barrett``), a spec
 (``box:length=0.1,width=0.05,height=0.15``, ``menagerie:shadow_hand``) or a path (a mesh, an MJCF file, an object
-folder, possibly ending in ``?scale=S``). A relative path given on the command line is relative to the working
+folder, possibly ending in ``?scale=S``; a hand, in ``?sidecar=PATH``). A relative path given on the command line is relative to the working
 directory, which another command, run from elsewhere, does not share. So a path is stored relative to the folder of
 the file that names it, as MJCF and URDF files name their meshes, and made whole again from that folder when the file
 is read: a dataset moved together with its meshes still finds them.
@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+
+from synergrasp.robots.model import split_sidecar, with_sidecar
 
 SCALE_SEPARATOR = "?"
 """What follows a path's ``?`` is not part of it (``?scale=S``, :data:`synergrasp.objects.folder.SCALE_SUFFIX`)."""
@@ -35,29 +37,43 @@ def _split(spec: str) -> tuple[str, str]:
     return head, separator + tail
 
 
+def _stored_path(path: str, folder: str | os.PathLike[str]) -> str:
+    target = Path(path).absolute()
+    try:
+        return os.path.relpath(target, Path(folder).absolute())
+    except ValueError:  # another drive (Windows)
+        return str(target)
+
+
+def _resolved_path(path: str, folder: str | os.PathLike[str]) -> str:
+    if Path(path).is_absolute():
+        return path
+    joined = Path(os.path.normpath(Path(folder).absolute() / path))
+    if not joined.exists() and Path(path).exists():
+        return str(Path(path).absolute())
+    return str(joined)
+
+
 def stored_spec(spec: str, folder: str | os.PathLike[str]) -> str:
-    """``spec`` as a file in ``folder`` stores it: a path relative to ``folder`` (a path on another drive stays
-    absolute); anything else unchanged."""
+    """``spec`` as a file in ``folder`` stores it: a path (and a hand's ``?sidecar=`` path) relative to ``folder``
+    (a path on another drive stays absolute); anything else unchanged."""
+    head, sidecar = split_sidecar(spec)
+    if sidecar is not None:
+        return with_sidecar(stored_spec(head, folder), _stored_path(sidecar, folder))
     if not is_path_spec(spec):
         return spec
     head, tail = _split(spec)
-    target = Path(head).absolute()
-    try:
-        relative = os.path.relpath(target, Path(folder).absolute())
-    except ValueError:  # another drive (Windows)
-        return str(target) + tail
-    return relative + tail
+    return _stored_path(head, folder) + tail
 
 
 def resolved_spec(spec: str, folder: str | os.PathLike[str]) -> str:
-    """``spec`` as stored in a file in ``folder``, made whole: a relative path joined to ``folder`` (normalized);
-    anything else unchanged. See the module docstring for files written before paths were stored this way."""
+    """``spec`` as stored in a file in ``folder``, made whole: a relative path (and a hand's ``?sidecar=`` path)
+    joined to ``folder`` (normalized); anything else unchanged. See the module docstring for files written before
+    paths were stored this way."""
+    head, sidecar = split_sidecar(spec)
+    if sidecar is not None:
+        return with_sidecar(resolved_spec(head, folder), _resolved_path(sidecar, folder))
     if not is_path_spec(spec):
         return spec
     head, tail = _split(spec)
-    if Path(head).is_absolute():
-        return spec
-    joined = Path(os.path.normpath(Path(folder).absolute() / head))
-    if not joined.exists() and Path(head).exists():
-        return str(Path(head).absolute()) + tail
-    return str(joined) + tail
+    return _resolved_path(head, folder) + tail

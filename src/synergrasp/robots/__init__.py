@@ -2,7 +2,8 @@
 
 from synergrasp.robots.kinematics import (SitePoses, body_poses, point_jacobians, site_jacobians, site_poses,
                                          site_poses_and_jacobians, site_positions)
-from synergrasp.robots.model import MODELS_DIR, RobotModel, builtin_robot_names, compile_model, load_robot
+from synergrasp.robots.model import (MODELS_DIR, RobotModel, builtin_robot_names, compile_model, load_robot,
+                                     split_sidecar, with_sidecar)
 
 __all__ = [
     "MODELS_DIR",
@@ -17,4 +18,6 @@ __all__ = [
     "site_poses",
     "site_poses_and_jacobians",
     "site_positions",
+    "split_sidecar",
+    "with_sidecar",
 ]

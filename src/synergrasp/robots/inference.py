@@ -130,15 +130,48 @@ def _depth(m: mujoco.MjModel, body: int) -> int:
     return depth
 
 
+def _linked_children(m: mujoco.MjModel, root: int) -> list[list[int]]:
+    """The children of ``root``, grouped where an active connect or weld equality joins their subtrees (the driver
+    and the rocker of a four-bar finger are one digit), each group in body order."""
+    children = _children(m, root)
+    group = {c: c for c in children}
+
+    def top(body: int) -> int:
+        while body > 0 and int(m.body_parentid[body]) != root:
+            body = int(m.body_parentid[body])
+        return body
+
+    def find(c: int) -> int:
+        while group[c] != c:
+            c = group[c]
+        return c
+
+    for e in range(m.neq):
+        if not m.eq_active0[e] or int(m.eq_type[e]) not in (int(mujoco.mjtEq.mjEQ_CONNECT), int(mujoco.mjtEq.mjEQ_WELD)):
+            continue
+        ends = [int(m.eq_obj1id[e]), int(m.eq_obj2id[e])]
+        if int(m.eq_objtype[e]) == int(mujoco.mjtObj.mjOBJ_SITE):
+            ends = [int(m.site_bodyid[s]) for s in ends if s >= 0]
+        tops = [top(b) for b in ends if b > 0]
+        if len(tops) == 2 and all(t in group for t in tops):
+            group[find(tops[0])] = find(tops[1])
+    groups: dict[int, list[int]] = {}
+    for c in children:
+        groups.setdefault(find(c), []).append(c)
+    return sorted(groups.values())
+
+
 def digits(m: mujoco.MjModel, root: int) -> list[tuple[int, int]]:
     """(digit base, tip body) of each finger of the hand rooted at ``root``: the children of the root with a hinge
-    or slide joint in their subtree, and in each subtree the deepest body with collision geometry (the last link;
-    a tie goes to the body farthest from the root at qpos0)."""
+    or slide joint in their subtree (children whose subtrees a linkage closes into a loop are one finger, its base
+    the first of them), and in each finger the deepest body with collision geometry (the last link; a tie goes to
+    the body farthest from the root at qpos0)."""
     data = mujoco.MjData(m)
     mujoco.mj_kinematics(m, data)
     result = []
-    for base in _children(m, root):
-        subtree = [b for b in range(base, m.nbody) if body_descends_from(m, b, base)]
+    for bases in _linked_children(m, root):
+        base = bases[0]
+        subtree = [b for b in range(base, m.nbody) if any(body_descends_from(m, b, c) for c in bases)]
         if not any(_has_joint(m, b) for b in subtree):
             continue
         links = [b for b in subtree if len(_body_points(m, b, _directions(6)))]

@@ -6,7 +6,9 @@ functions of :mod:`synergrasp.robots.kinematics`, Pinocchio-style.
 MJCF is the single source of truth for geometry, joints, limits, couplings and actuators. What MJCF cannot say (which
 site is the palm frame, the approach axis, which sites are contact candidates) comes from a small TOML sidecar:
 ``<name>.toml`` beside a built-in model, or for a user's MJCF file ``hand.xml`` the file ``hand.synergrasp.toml``
-(or ``hand.toml``) beside it, or an explicit ``sidecar=`` path. What a hand's sidecar does not name is inferred from
+(or ``hand.toml``) beside it, or one named explicitly: ``load_robot(spec, sidecar=PATH)``, or in the hand spec
+itself, ``hand.xml?sidecar=PATH`` (what the command line's ``--sidecar`` makes, and what a grasp file stores, so later
+commands load the same hand). What a hand's sidecar does not name is inferred from
 the MJCF (:mod:`synergrasp.robots.inference`): the root body (below a forearm and wrist), the palm frame and approach
 axis, the fingertips; the contact candidates are then the fingertips, the palm and the MJCF's own sites.
 
@@ -51,6 +53,7 @@ import numpy as np
 
 from synergrasp.errors import InvalidParameterError, ModelError, NotFoundError
 from synergrasp.robots.inference import PALM_SITE, body_descends_from, infer_root_body, inferred_sites
+from synergrasp.robots.linkage import fit_linkage
 from synergrasp.spatial import quat_to_matrix
 
 MODELS_DIR = Path(__file__).parent / "models"
@@ -180,11 +183,16 @@ class RobotModel:
         sidecar_sites: the sites the sidecar adds to the MJCF, (name, body, pos (3,) [m], quat (4,)), and the
             inferred ones; every scene built from the MJCF file adds them too (:func:`add_sidecar_sites`).
         actuator_coordinates: (nu,) int, per actuator (``actuator_names`` order) the actuated coordinate it drives.
-        actuator_gain, actuator_bias: (nu,) each actuator's length (a position servo's target) as
-            ``gain x coordinate + bias`` (gear x coefficients through the coupling; :meth:`actuator_controls`).
+        actuator_gain, actuator_bias: (nu,) the control that puts each actuator at a coordinate, as
+            ``gain x coordinate + bias``: its length (gear x coefficients through the coupling), in the units of
+            its control (:meth:`actuator_controls`).
         mount_joints: a hand's joints on its root body or above it (a wrist): held at qpos0 in the scenes, their
             actuators not the hand's.
         inferred: the sidecar keys that were inferred from the MJCF ("root_body", "palm_site", ...).
+        sidecar_path: the sidecar file read (beside the MJCF file, or named), None when there was none.
+        linkage_closure: [m] for a robot with a closed-chain linkage, the widest its loops open under the coupling
+            fitted from MuJoCo's equilibrium (:mod:`synergrasp.robots.linkage`); None without one.
+        linkage_equalities: the names of the connect and weld equalities that close its loops.
     """
 
     name: str
@@ -221,6 +229,9 @@ class RobotModel:
     actuator_gain: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]  (compile_model)
     actuator_bias: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]  (compile_model)
     mount_joints: tuple[str, ...] = ()
+    sidecar_path: Path | None = None
+    linkage_closure: float | None = None
+    linkage_equalities: tuple[str, ...] = ()
     inferred: tuple[str, ...] = ()
 
     @property
@@ -274,7 +285,9 @@ class RobotModel:
     def actuator_controls(self, actuated: np.ndarray) -> np.ndarray:
         """The controls (batch, nu) of the robot's actuators (``actuator_names`` order) that put each at the length
         of actuated coordinates (batch, na): a joint actuator's length is ``gear x joint``, a fixed tendon's
-        ``gear x sum(coef x joint)`` (a position servo's target is its length)."""
+        ``gear x sum(coef x joint)``. A position servo's control is its target length; a servo with a fixed gain
+        and an affine bias (``force = g ctrl + b0 + b1 length + b2 velocity``, b1 < 0) rests where
+        ``ctrl = -(b0 + b1 length) / g`` (the Robotiq 2F-85's 0-255)."""
         actuated = np.asarray(actuated, dtype=np.float64)
         return self.actuator_gain * actuated[..., self.actuator_coordinates] + self.actuator_bias
 
@@ -415,12 +428,13 @@ def _transmissions(m: mujoco.MjModel, name: str, joint_ids: list[int], mount_ids
     return result
 
 
-def _check_constraints(m: mujoco.MjModel, name: str, joint_ids: list[int]) -> None:
-    """Refuse what the kinematic model cannot follow: an active equality other than a joint coupling that acts on
-    the robot (a closed-chain linkage held by a connect or weld, a tendon equality), and a passive tendon of the
-    robot's joints with a length limit."""
+def _check_constraints(m: mujoco.MjModel, name: str, joint_ids: list[int]) -> list[int]:
+    """The connect and weld equalities that close loops of the robot's links (a closed-chain linkage:
+    :mod:`synergrasp.robots.linkage`); refuse what the kinematic model cannot follow: a tendon equality on the
+    robot, and a passive tendon of the robot's joints with a length limit."""
     robot = set(joint_ids)
     bodies = {int(m.jnt_bodyid[j]) for j in joint_ids}
+    linkage = []
     for e in range(m.neq):
         if not m.eq_active0[e] or int(m.eq_type[e]) == int(mujoco.mjtEq.mjEQ_JOINT):
             continue
@@ -429,12 +443,11 @@ def _check_constraints(m: mujoco.MjModel, name: str, joint_ids: list[int]) -> No
             objects = [int(m.eq_obj1id[e]), int(m.eq_obj2id[e])]
             if int(m.eq_objtype[e]) == int(mujoco.mjtObj.mjOBJ_SITE):
                 objects = [int(m.site_bodyid[s]) for s in objects if s >= 0]
-            touches = any(any(body_descends_from(m, b, j_body) for j_body in bodies) for b in objects if b > 0)
+            if any(any(body_descends_from(m, b, j_body) for j_body in bodies) for b in objects if b > 0):
+                linkage.append(e)
         else:
-            touches = True
-        if touches:
             raise ModelError(f"{name}: equality {_name(m, mujoco.mjtObj.mjOBJ_EQUALITY, e)} is a {kind} constraint "
-                             "on the robot (a closed-chain linkage); only joint couplings are supported")
+                             "on the robot; only joint couplings and connect or weld linkages are supported")
     driven = {int(m.actuator_trnid[a, 0]) for a in range(m.nu)
               if int(m.actuator_trntype[a]) == int(mujoco.mjtTrn.mjTRN_TENDON)}
     for t in range(m.ntendon):
@@ -443,6 +456,7 @@ def _check_constraints(m: mujoco.MjModel, name: str, joint_ids: list[int]) -> No
         if t not in driven and m.tendon_limited[t] and joints & robot:
             raise ModelError(f"{name}: tendon {_name(m, mujoco.mjtObj.mjOBJ_TENDON, t)} limits the robot's joints "
                              "without an actuator; passive tendon limits are not supported")
+    return linkage
 
 
 def _coupling(m: mujoco.MjModel, joint_ids: list[int], tendons: list[Wraps]
@@ -470,6 +484,9 @@ def _coupling(m: mujoco.MjModel, joint_ids: list[int], tendons: list[Wraps]
     for wraps in tendons:
         (lead, w_lead), *others = wraps
         for follower, w in others:
+            ratio = w / w_lead if w_lead else np.inf
+            if leader.get(follower) == (lead, 0.0, ratio) or leader.get(lead) == (follower, 0.0, 1.0 / ratio):
+                continue  # a joint equality that says what the tendon does (the Robotiq 2F-85's two drivers)
             if follower in leader or w_lead == 0:
                 raise ModelError(f"joint {_name(m, mujoco.mjtObj.mjOBJ_JOINT, follower)} follows more than one joint "
                                  "(a tendon and another coupling)")
@@ -495,10 +512,10 @@ def _coupling(m: mujoco.MjModel, joint_ids: list[int], tendons: list[Wraps]
     return np.array([index[j] for j in actuated], dtype=np.int64), C, offset
 
 
-def _actuator_maps(transmissions: list[tuple[int, Wraps]], joint_ids: list[int], C: np.ndarray, offset: np.ndarray
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per actuator: the actuated coordinate it drives, and the gain and bias of its length in that coordinate
-    (length = gain x coordinate + bias), (nu,) each, read-only."""
+def _actuator_maps(m: mujoco.MjModel, transmissions: list[tuple[int, Wraps]], joint_ids: list[int], C: np.ndarray,
+                   offset: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per actuator: the actuated coordinate it drives, and the gain and bias of the control that puts it at a
+    coordinate (control = gain x coordinate + bias; :meth:`RobotModel.actuator_controls`), (nu,) each, read-only."""
     index = {j: i for i, j in enumerate(joint_ids)}
     coordinates, gains, biases = [], [], []
     for a, wraps in transmissions:
@@ -509,8 +526,13 @@ def _actuator_maps(transmissions: list[tuple[int, Wraps]], joint_ids: list[int],
             raise ModelError(f"actuator {a} drives joints of more than one actuated coordinate")
         k = int(columns[0])
         coordinates.append(k)
-        gains.append(float(weights @ C[rows, k]))
-        biases.append(float(weights @ offset[rows]))
+        scale, shift = 1.0, 0.0
+        g, b = m.actuator_gainprm[a, 0], m.actuator_biasprm[a]
+        if (int(m.actuator_gaintype[a]) == int(mujoco.mjtGain.mjGAIN_FIXED) and g != 0 and b[1] < 0
+                and int(m.actuator_biastype[a]) == int(mujoco.mjtBias.mjBIAS_AFFINE)):
+            scale, shift = -b[1] / g, -b[0] / g  # ctrl = -(b0 + b1 length) / g
+        gains.append(scale * float(weights @ C[rows, k]))
+        biases.append(scale * float(weights @ offset[rows]) + shift)
     arrays = (np.array(coordinates, dtype=np.int64), np.array(gains), np.array(biases))
     for array in arrays:
         array.setflags(write=False)
@@ -545,7 +567,7 @@ def _find_sidecar(mjcf_path: Path) -> Path | None:
     if orphans:
         raise ModelError(f"{mjcf_path.name} has no sidecar ({mjcf_path.with_suffix('.synergrasp.toml').name}), but "
                          f"{', '.join(orphans)} beside it belongs to no MJCF file; rename it to go with "
-                         f"{mjcf_path.name}")
+                         f"{mjcf_path.name}, or name it (--sidecar FILE, or {mjcf_path.name}{SIDECAR_SUFFIX}FILE)")
     return None
 
 
@@ -597,10 +619,17 @@ def compile_model(
     lower = np.array([m.jnt_range[j, 0] if m.jnt_limited[j] else -np.inf for j in joint_ids])
     upper = np.array([m.jnt_range[j, 1] if m.jnt_limited[j] else np.inf for j in joint_ids])
     transmissions = _transmissions(m, name, joint_ids, mount_ids)
-    _check_constraints(m, name, joint_ids)
+    linkage = _check_constraints(m, name, joint_ids)
     actuated, C, offset = _coupling(m, joint_ids, [wraps for _, wraps in transmissions if len(wraps) > 1])
+    closure = None
+    if linkage:
+        index = {j: i for i, j in enumerate(joint_ids)}
+        columns = sorted({int(np.flatnonzero(C[index[j]])[0]) for _, wraps in transmissions for j, _ in wraps})
+        actuated = actuated[columns]
+        C, offset, closure = fit_linkage(m, name, joint_ids, [int(i) for i in actuated], C, offset, lower, upper,
+                                         linkage)
     tree = _flatten_tree(m, root, joint_ids)
-    actuator_coordinates, actuator_gain, actuator_bias = _actuator_maps(transmissions, joint_ids, C, offset)
+    actuator_coordinates, actuator_gain, actuator_bias = _actuator_maps(m, transmissions, joint_ids, C, offset)
 
     def site(key: str) -> str | None:
         value = meta.get(key)
@@ -699,6 +728,8 @@ def compile_model(
         actuator_bias=actuator_bias,
         mount_joints=tuple(_name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in mount_ids),
         inferred=tuple(inferred),
+        linkage_closure=closure,
+        linkage_equalities=tuple(_name(m, mujoco.mjtObj.mjOBJ_EQUALITY, e) for e in linkage),
     )
 
 
@@ -817,6 +848,25 @@ def _load_file(path: Path, meta: dict, name: str) -> RobotModel:
     return replace(model, inferred=tuple(dict.fromkeys(inferred)))
 
 
+SIDECAR_SUFFIX = "?sidecar="
+"""A hand spec followed by ``?sidecar=PATH`` is loaded with that sidecar."""
+
+
+def split_sidecar(spec: str) -> tuple[str, str | None]:
+    """``SPEC?sidecar=PATH`` -> (SPEC, PATH); any other spec -> (spec, None)."""
+    head, found, sidecar = str(spec).partition(SIDECAR_SUFFIX)
+    return (head, sidecar) if found else (head, None)
+
+
+def with_sidecar(spec: str, sidecar: str | Path | None) -> str:
+    """The hand spec that loads ``spec`` with the sidecar file ``sidecar`` (``spec`` itself when None)."""
+    if sidecar is None:
+        return spec
+    if split_sidecar(spec)[1] is not None:
+        raise ModelError(f"hand {spec!r} already names a sidecar; give one sidecar")
+    return f"{spec}{SIDECAR_SUFFIX}{sidecar}"
+
+
 def builtin_robot_names() -> tuple[str, ...]:
     """Names of the built-in robots (the MJCF files shipped with the package)."""
     return tuple(sorted(p.stem for p in MODELS_DIR.glob("*.xml") if (MODELS_DIR / f"{p.stem}.toml").is_file()))
@@ -828,9 +878,10 @@ def load_robot(name_or_path: str | Path, *, sidecar: str | Path | None = None) -
     Args:
         name_or_path: a built-in name (see :func:`builtin_robot_names`), the path of an MJCF file, or
             ``menagerie:NAME[/ENTRY]`` (:mod:`synergrasp.robots.menagerie`: the file the optional mujoco-menagerie
-            package has, or downloads, loaded as a user's MJCF path; the model's name stays the spec string).
-        sidecar: optional TOML sidecar for a user MJCF (default: ``<file>.synergrasp.toml`` or ``<file>.toml``
-            beside it, if present).
+            package has, or downloads, loaded as a user's MJCF path); any of them may end in ``?sidecar=PATH``
+            (:func:`with_sidecar`). The model's name is the spec string as given.
+        sidecar: optional TOML sidecar, instead of the one beside the MJCF file (``<file>.synergrasp.toml`` or
+            ``<file>.toml``, if present) or of a built-in's own; the same as ``?sidecar=PATH``.
 
     Raises:
         NotFoundError: an unknown built-in name (the message lists the built-ins) or Menagerie model.
@@ -839,20 +890,25 @@ def load_robot(name_or_path: str | Path, *, sidecar: str | Path | None = None) -
     """
     from synergrasp.robots.menagerie import is_menagerie_spec, menagerie_mjcf
 
-    text = str(name_or_path)
+    name = str(name_or_path) if sidecar is None else with_sidecar(str(name_or_path), sidecar)
+    text, sidecar = split_sidecar(name)
     builtins = builtin_robot_names()
     if text in builtins:
-        return _load_cached(text)
-    path = menagerie_mjcf(text) if is_menagerie_spec(text) else Path(text).expanduser()
-    looks_like_path = path.suffix.lower() in (".xml", ".mjcf") or "/" in text or path.exists()
-    if not looks_like_path:
-        raise NotFoundError("robot", text, builtins)
-    if not path.is_file():
-        raise ModelError(f"MJCF file {path} does not exist")
+        path = MODELS_DIR / f"{text}.xml"
+        if sidecar is None:
+            return _load_cached(text)
+    else:
+        path = menagerie_mjcf(text) if is_menagerie_spec(text) else Path(text).expanduser()
+        looks_like_path = path.suffix.lower() in (".xml", ".mjcf") or "/" in text or path.exists()
+        if not looks_like_path:
+            raise NotFoundError("robot", text, builtins)
+        if not path.is_file():
+            raise ModelError(f"MJCF file {path} does not exist")
     sidecar_path = Path(sidecar).expanduser() if sidecar is not None else _find_sidecar(path)
     if sidecar_path is not None and not sidecar_path.is_file():
         raise ModelError(f"sidecar {sidecar_path} does not exist")
-    return _load_file(path, _load_sidecar(sidecar_path), text)
+    return replace(_load_file(path, _load_sidecar(sidecar_path), name), sidecar_path=sidecar_path.resolve()
+                   if sidecar_path is not None else None)
 
 
 _CACHE: dict[str, RobotModel] = {}
@@ -860,5 +916,7 @@ _CACHE: dict[str, RobotModel] = {}
 
 def _load_cached(name: str) -> RobotModel:
     if name not in _CACHE:
-        _CACHE[name] = _load_file(MODELS_DIR / f"{name}.xml", _load_sidecar(MODELS_DIR / f"{name}.toml"), name)
+        sidecar = MODELS_DIR / f"{name}.toml"
+        _CACHE[name] = replace(_load_file(MODELS_DIR / f"{name}.xml", _load_sidecar(sidecar), name),
+                               sidecar_path=sidecar)
     return _CACHE[name]
