@@ -17,9 +17,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Protocol
 
 import mujoco
 import numpy as np
@@ -129,11 +130,185 @@ class ReachResult:
     motor_names: tuple[str, ...]
 
 
-class ReachSimulation:
-    """One reach in the table scene: the MuJoCo state, the arm's CLIK controller and its joint reference.
+PHASES = ("settle", "reach", "approach", "close", "lift", "hold")
+"""The phases of a reach-to-grasp, in order: the hand's side closes during ``close`` and keeps its last command
+after it."""
 
-    Every physics step, the CLIK controller advances the joint reference ``q`` (7,) [rad] (``substeps`` CLIK steps
-    of ``options.arm.dt``), the arm servos get ``q`` as target and their torque feed-forward channels
+
+@dataclass(frozen=True)
+class ArmCommand:
+    """The arm's command for one physics step.
+
+    Attributes:
+        q: (na,) [rad] the joint reference (the position servos' targets); qdot: (na,) [rad/s] its velocity and
+            qddot: (na,) [rad/s^2] its acceleration over the step (the robot's torque feed-forward: servo damping
+            times qdot plus the joint-space inertia times qddot, computed with the robot's own dynamic model).
+        phase: one of :data:`PHASES`; step: the step's index within its phase (from 0).
+    """
+
+    q: np.ndarray
+    qdot: np.ndarray
+    qddot: np.ndarray
+    phase: str
+    step: int
+
+
+class RobotReadout(Protocol):
+    """What the reach's two controllers read from the robot after each physics step (the simulation here, or the
+    topics of :mod:`synergrasp.ros`)."""
+
+    def palm_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """``T_world_palm``: position (3,) [m], rotation (3, 3)."""
+
+    def contact_force(self) -> float:
+        """[N] the hand's total normal force on the object and the table."""
+
+    def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """``T_world_object``: position (3,) [m], rotation (3, 3)."""
+
+    def hand_efforts(self) -> np.ndarray:
+        """(nu,) [N m] the hand servos' measured efforts."""
+
+
+@dataclass(frozen=True)
+class ArmOutcome:
+    """What the arm's side of a reach measured: the object's position after the settle (3,) [m], the palm's pose
+    error on arrival (position [m], angle [rad]) and the largest palm tracking error of reach and approach [m]."""
+
+    start_object_position: np.ndarray
+    palm_error_m: float
+    palm_error_rad: float
+    tracking_error_m: float
+
+
+class ArmSequencer:
+    """The arm's side of a reach-to-grasp: the CLIK controller's joint reference, stepped through the phases.
+
+    Every physics step it advances the joint reference ``q`` (7,) [rad] by ``substeps`` CLIK steps of
+    ``options.arm.dt`` along the phase's trajectory, and yields it as an :class:`ArmCommand`; the one driving it
+    applies the command, steps the physics and resumes it, whereupon it reads the robot (``readout``).
+
+    Args:
+        robot: the arm-with-hand model; arm_joints: the arm's joints (the palm site's chain).
+        timestep: [s] the physics step; options: the run's options.
+    """
+
+    def __init__(self, robot: RobotModel, arm_joints: tuple[str, ...], timestep: float, options: ReachOptions):
+        self.options, self.timestep = options, timestep
+        self.home = robot.home[[robot.joint_index(n) for n in arm_joints]]
+        self.approach_axis = robot.approach_axis
+        self.controller = ArmController(SiteKinematics(robot, robot.palm_site, arm_joints),
+                                        JointLimits.of(robot, arm_joints), self.home, options.arm)
+        self.substeps = int(round(timestep / options.arm.dt))
+        if self.substeps < 1 or abs(self.substeps * options.arm.dt - timestep) > 1e-12:
+            raise InvalidParameterError(f"The CLIK step dt must divide the physics step {timestep}. "
+                                        f"Got {options.arm.dt} instead.")
+        self.q = self.home.copy()
+        self.qdot = np.zeros(len(arm_joints))
+
+    def reset(self) -> None:
+        """The reference back at the home posture, at rest."""
+        self.q, self.qdot = self.home.copy(), np.zeros(len(self.home))
+
+    def follow(self, trajectory: PoseTrajectory, readout: RobotReadout, phase: str, duration: float | None = None,
+               until: Callable[[], bool] | None = None) -> Generator[ArmCommand, None, float]:
+        """Track ``trajectory`` for ``duration`` [s] (default: its own), stopping early once ``until()`` is true
+        after a step (the reference then stays). Returns the largest palm position error against the reference
+        [m]."""
+        dt = self.timestep
+        steps = int(np.ceil((trajectory.duration if duration is None else duration) / dt - 1e-9))
+        times = (np.arange(steps)[:, None] * dt + (np.arange(self.substeps) + 1) * self.options.arm.dt).ravel()
+        reference = trajectory.sample(times)
+        worst = 0.0
+        for k in range(steps):
+            previous = self.qdot
+            for i in range(self.substeps):
+                step = self.controller.step(self.q, reference, k * self.substeps + i)
+                self.q, self.qdot = step.q, step.qdot
+            yield ArmCommand(self.q, self.qdot, (self.qdot - previous) / dt, phase, k)
+            target = reference.position[(k + 1) * self.substeps - 1]
+            worst = max(worst, float(np.linalg.norm(readout.palm_pose()[0] - target)))
+            if until is not None and until():
+                break
+        return worst
+
+    def hold(self, position: np.ndarray, rotation: np.ndarray, duration: float, readout: RobotReadout,
+             phase: str) -> Generator[ArmCommand, None, float]:
+        """Keep the palm at ``T_world_palm`` (position (3,) [m], rotation (3, 3)) for ``duration`` [s]."""
+        rest = PoseTrajectory.between(position, rotation, position, rotation, max(duration, self.timestep))
+        return (yield from self.follow(rest, readout, phase, duration))
+
+    def run(self, prediction: GraspPrediction, readout: RobotReadout) -> Generator[ArmCommand, None, ArmOutcome]:
+        """The phases of a reach from the home posture (the state just reset): settle, plan the grasp from the
+        object's pose, reach, approach (guarded: until the hand presses with ``guard_force``), hold while the hand
+        closes, lift, hold."""
+        options = self.options
+        kinematics = self.controller.kinematics
+        yield from self.hold(*kinematics.pose(self.q), options.settle_time, readout, "settle")
+        start_object = readout.object_pose()
+        plan = plan_grasp(prediction, *start_object, *kinematics.pose(self.q), self.approach_axis, options.plan)
+        pressing = lambda: readout.contact_force() >= options.guard_force  # noqa: E731
+        tracking = max((yield from self.follow(plan.reach, readout, "reach")),
+                       (yield from self.follow(plan.approach_path, readout, "approach",
+                                               until=pressing if options.guarded else None)))
+        palm = readout.palm_pose()
+        grasp_pose = kinematics.pose(self.q)  # where the arm holds the palm while the hand closes
+        palm_error_m = float(np.linalg.norm(palm[0] - plan.palm_position))
+        palm_error_rad = float(rotation_angle(palm[1], plan.palm_rotation))
+        yield from self.hold(*grasp_pose, options.close_time, readout, "close")
+        lift = lift_trajectory(*grasp_pose, options.plan)
+        yield from self.follow(lift, readout, "lift")
+        yield from self.hold(lift.final_position, lift.final_rotation, options.hold_time, readout, "hold")
+        return ArmOutcome(start_object[0], palm_error_m, palm_error_rad, tracking)
+
+
+class HandSequencer:
+    """The hand's side of a reach-to-grasp: its servo targets (nu,) [rad] for each of the arm's commands.
+
+    Open (``open_motors``) until the arm's ``close`` phase; during it, either *with correction* the synergy-space
+    controller with per-motor effort ``thresholds`` (nu,) [N m] (:class:`SynergyHandController`, the ``posture``
+    motors held), or *without*: the targets ramp straight to the networks' motor target; after it, the last targets.
+
+    Args:
+        networks: the networks (their synergy basis and motor limits); prediction: the grasp (its synergy
+            coefficients and motor target).
+        open_motors: (nu,) [rad] the approach posture; thresholds: (nu,) [N m]; posture: the held motors' names.
+        correction: which closing; timestep: [s] the physics step; options: the run's options.
+    """
+
+    def __init__(self, networks: GraspNetworks, prediction: GraspPrediction, open_motors: np.ndarray,
+                 thresholds: np.ndarray, posture: tuple[str, ...], correction: bool, timestep: float,
+                 options: ReachOptions):
+        coupling = networks.coupling
+        self.open_motors, self.target = np.asarray(open_motors), np.array(prediction.motors)
+        self.correction, self.timestep, self.options = correction, timestep, options
+        self.motors = np.array(self.open_motors, dtype=np.float64)
+        self.stopped = np.zeros(len(self.open_motors), dtype=bool)
+        if correction:
+            synergies = networks.hand_synergies
+            self.controller = SynergyHandController(synergies.mean_, synergies.components_, coupling.motor_lower,
+                                                    coupling.motor_upper, thresholds,
+                                                    np.array(prediction.hand_synergies), self.open_motors,
+                                                    options.hand)
+            self.state = self.controller.start(held=np.isin(coupling.motor_names, posture))
+
+    def command(self, arm: ArmCommand, efforts: Callable[[], np.ndarray]) -> np.ndarray:
+        """The servo targets (nu,) [rad] for the step of ``arm``; ``efforts()`` reads the servos' efforts (nu,)."""
+        if arm.phase == "close":
+            if self.correction:
+                self.state = self.controller.step(self.state, efforts(), self.timestep)
+                self.motors, self.stopped = self.state.motors, self.state.stopped.copy()
+            else:
+                t = arm.step * self.timestep
+                ramp = self.options.ramp_fraction * self.options.close_time
+                self.motors = self.open_motors + min(1.0, t / ramp) * (self.target - self.open_motors)
+        return self.motors
+
+
+class ReachSimulation:
+    """The robot of a reach in MuJoCo: the table scene's state, commanded step by step (a :class:`RobotReadout`).
+
+    Each step the arm servos get the command's ``q`` as target and their torque feed-forward channels
     ``kv qdot + M(q) qddot`` (the servos' damping kv and the arm's block of the joint-space inertia M), and the hand
     servos get ``hand_ctrl`` (nu,) [rad].
 
@@ -146,74 +321,88 @@ class ReachSimulation:
         self.scene, self.options = scene, options
         model = scene.model
         self.model, self.data = model, mujoco.MjData(model)
-        robot = scene.robot
-        self.home = robot.home[[robot.joint_index(n) for n in scene.arm_joints]]
-        self.controller = ArmController(SiteKinematics(robot, robot.palm_site, scene.arm_joints),
-                                        JointLimits.of(robot, scene.arm_joints), self.home, options.arm)
-        self.substeps = int(round(model.opt.timestep / options.arm.dt))
-        if self.substeps < 1 or abs(self.substeps * options.arm.dt - model.opt.timestep) > 1e-12:
-            raise InvalidParameterError(f"The CLIK step dt must divide the physics step {model.opt.timestep}. "
-                                        f"Got {options.arm.dt} instead.")
+        self.arm = ArmSequencer(scene.robot, scene.arm_joints, model.opt.timestep, options)
         self.damping = -model.actuator_biasprm[scene.arm_servos, 2]  # kv of each arm servo [N m s/rad]
-        self.q = self.home.copy()
-        self.qdot = np.zeros(len(scene.arm_joints))
         self.hand_ctrl = np.zeros(len(scene.hand_servos))
         self._mass_work = np.zeros(model.nv)
         self._mass_out = np.zeros(model.nv)
+
+    @property
+    def controller(self) -> ArmController:
+        return self.arm.controller
 
     def reset(self, hand_motors: np.ndarray, hand_joints: np.ndarray) -> None:
         """Reset the state: the arm at the robot's home posture, the hand at ``hand_joints`` (nj_hand,) [rad] with
         servo targets ``hand_motors`` (nu,) [rad], the object at rest on the table."""
         s, d = self.scene, self.data
         mujoco.mj_resetData(self.model, d)
-        self.q, self.qdot = self.home.copy(), np.zeros(len(s.arm_joints))
-        d.qpos[s.arm_qpos] = self.q
+        self.arm.reset()
+        d.qpos[s.arm_qpos] = self.arm.q
         d.qpos[s.hand_qpos] = hand_joints
         self.hand_ctrl = np.array(hand_motors, dtype=np.float64)
-        self._apply(np.zeros_like(self.qdot))
+        self.apply(ArmCommand(self.arm.q, self.arm.qdot, np.zeros_like(self.arm.qdot), PHASES[0], 0))
         mujoco.mj_forward(self.model, d)
 
-    def _apply(self, acceleration: np.ndarray) -> None:
+    def apply(self, command: ArmCommand) -> None:
+        """Set the controls of ``command`` and of ``hand_ctrl`` for the next step."""
         s, d = self.scene, self.data
-        d.ctrl[s.arm_servos] = self.q
+        d.ctrl[s.arm_servos] = command.q
         self._mass_work[:] = 0.0
-        self._mass_work[s.arm_dof] = acceleration
+        self._mass_work[s.arm_dof] = command.qddot
         mujoco.mj_mulM(self.model, d, self._mass_out, self._mass_work)
-        d.ctrl[s.arm_feedforward] = self.damping * self.qdot + self._mass_out[s.arm_dof]
+        d.ctrl[s.arm_feedforward] = self.damping * command.qdot + self._mass_out[s.arm_dof]
         d.ctrl[s.hand_servos] = self.hand_ctrl
+
+    def drive(self, commands: Generator[ArmCommand, None, object],
+              hand: Callable[[ArmCommand], np.ndarray] | None = None) -> object:
+        """Step the physics under each of the arm's ``commands`` (``hand(command)``, if given, sets the hand's
+        targets first); returns the generator's result."""
+        command = next(commands)
+        while True:
+            if hand is not None:
+                self.hand_ctrl = hand(command)
+            self.apply(command)
+            mujoco.mj_step(self.model, self.data)
+            try:
+                command = next(commands)
+            except StopIteration as end:
+                return end.value
 
     def follow(self, trajectory: PoseTrajectory, duration: float | None = None,
                hand: Callable[[float], None] | None = None, until: Callable[[], bool] | None = None) -> float:
         """Track ``trajectory`` for ``duration`` [s] (default: its own), calling ``hand(t)`` ([s] since the start)
-        before each physics step; stop early once ``until()`` is true (the arm then keeps its reference).
+        before each physics step; stop early once ``until()`` is true. Returns the largest palm position error
+        against the reference [m]."""
+        def with_hand(command: ArmCommand) -> np.ndarray:
+            hand(command.step * self.model.opt.timestep)
+            return self.hand_ctrl
+        return self.drive(self.arm.follow(trajectory, self, "reach", duration, until),
+                          with_hand if hand is not None else None)
 
-        Returns the largest palm position error against the reference [m].
-        """
-        dt = self.model.opt.timestep
-        steps = int(np.ceil((trajectory.duration if duration is None else duration) / dt - 1e-9))
-        times = (np.arange(steps)[:, None] * dt + (np.arange(self.substeps) + 1) * self.options.arm.dt).ravel()
-        reference = trajectory.sample(times)
-        worst = 0.0
-        for k in range(steps):
-            previous = self.qdot
-            for i in range(self.substeps):
-                step = self.controller.step(self.q, reference, k * self.substeps + i)
-                self.q, self.qdot = step.q, step.qdot
-            if hand is not None:
-                hand(k * dt)
-            self._apply((self.qdot - previous) / dt)
-            mujoco.mj_step(self.model, self.data)
-            target = reference.position[(k + 1) * self.substeps - 1]
-            worst = max(worst, float(np.linalg.norm(self.data.site_xpos[self.scene.palm_site] - target)))
-            if until is not None and until():
-                break
-        return worst
+    # RobotReadout
+    def palm_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.scene.palm_pose(self.data)
 
-    def hold(self, position: np.ndarray, rotation: np.ndarray, duration: float,
-             hand: Callable[[float], None] | None = None) -> None:
-        """Keep the palm at ``T_world_palm`` (position (3,) [m], rotation (3, 3)) for ``duration`` [s]."""
-        rest = PoseTrajectory.between(position, rotation, position, rotation, max(duration, self.model.opt.timestep))
-        self.follow(rest, duration, hand)
+    def contact_force(self) -> float:
+        s = self.scene
+        return s.contact_force(self.data, s.robot_geoms, np.append(s.object_geoms, s.table_geom))
+
+    def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.scene.object_pose(self.data)
+
+    def hand_efforts(self) -> np.ndarray:
+        return self.data.actuator_force[self.scene.hand_servos]
+
+    def object_on_table(self) -> bool:
+        s = self.scene
+        return s.touching(self.data, s.object_geoms, np.array([s.table_geom]))
+
+
+def hand_thresholds(scene: TableScene, options: ReachOptions) -> np.ndarray:
+    """(nu,) [N m] each hand servo's effort threshold: ``options.threshold_fraction`` of its force limit (the
+    MJCF's ``forcerange``)."""
+    limits = scene.model.actuator_forcerange[scene.hand_servos]
+    return options.threshold_fraction * np.max(np.abs(limits), axis=1)
 
 
 def run_reach(scene: TableScene, networks: GraspNetworks, spec: str, grasp_type: str, *, correction: bool = True,
@@ -228,60 +417,44 @@ def run_reach(scene: TableScene, networks: GraspNetworks, spec: str, grasp_type:
     run = ReachSimulation(scene, options)
     if prediction is None:
         prediction = predict_grasp(networks, spec, grasp_type)
-    coupling = networks.coupling
-    if tuple(coupling.motor_names) != scene.motor_names:
-        raise InvalidParameterError(f"The networks' hand motors {coupling.motor_names} are not the scene's "
-                                    f"{scene.motor_names}.")
-    posture = scene.posture_motors if options.posture is None else options.posture
-    open_motors = approach_posture(coupling.motor_lower, coupling.motor_upper, coupling.motor_names, options.preshape,
-                                   planned=prediction.motors, posture=posture)
-    run.reset(open_motors, coupling.joints(open_motors))
-    run.hold(*run.controller.kinematics.pose(run.q), options.settle_time)
-    start_object = scene.object_pose(run.data)
-    plan = plan_grasp(prediction, *start_object, *run.controller.kinematics.pose(run.q),
-                      scene.robot.approach_axis, options.plan)
-    obstacles = np.append(scene.object_geoms, scene.table_geom)
-    pressing = lambda: scene.contact_force(run.data, scene.robot_geoms, obstacles) >= options.guard_force  # noqa: E731
-    tracking = max(run.follow(plan.reach), run.follow(plan.approach_path, until=pressing if options.guarded else None))
-    palm = scene.palm_pose(run.data)
-    grasp_pose = run.controller.kinematics.pose(run.q)  # where the arm holds the palm while the hand closes
-    palm_error_m = float(np.linalg.norm(palm[0] - plan.palm_position))
-    palm_error_rad = float(rotation_angle(palm[1], plan.palm_rotation))
-
-    limits = scene.model.actuator_forcerange[scene.hand_servos]
-    thresholds = options.threshold_fraction * np.max(np.abs(limits), axis=1)
-    stopped = np.zeros(len(open_motors), dtype=bool)
-    if correction:
-        synergies = networks.hand_synergies
-        hand = SynergyHandController(synergies.mean_, synergies.components_, coupling.motor_lower,
-                                     coupling.motor_upper, thresholds, plan.synergies, open_motors, options.hand)
-        state = hand.start(held=np.isin(coupling.motor_names, posture))
-
-        def close(t: float) -> None:
-            nonlocal state
-            state = hand.step(state, run.data.actuator_force[scene.hand_servos], scene.model.opt.timestep)
-            run.hand_ctrl = state.motors
-    else:
-        ramp = options.ramp_fraction * options.close_time
-
-        def close(t: float) -> None:
-            run.hand_ctrl = open_motors + min(1.0, t / ramp) * (plan.motors - open_motors)
-    run.hold(*grasp_pose, options.close_time, close)
-    if correction:
-        stopped = state.stopped.copy()
-    lift = lift_trajectory(*grasp_pose, options.plan)
-    run.follow(lift)
-    run.hold(lift.final_position, lift.final_rotation, options.hold_time)
-    end_object = scene.object_pose(run.data)
-    rise = float(end_object[0][2] - start_object[0][2])
-    on_table = scene.touching(run.data, scene.object_geoms, np.array([scene.table_geom]))
-    success = rise >= options.plan.lift - options.drop_tolerance and not on_table
+    open_motors = reach_start(networks, scene, prediction, options)
+    run.reset(open_motors, networks.coupling.joints(open_motors))
+    hand = HandSequencer(networks, prediction, open_motors, hand_thresholds(scene, options),
+                         reach_posture(scene, options), correction, scene.model.opt.timestep, options)
+    arm = run.drive(run.arm.run(prediction, run), lambda command: hand.command(command, run.hand_efforts))
+    success, rise = reach_success(arm.start_object_position, run.object_pose()[0], run.object_on_table(), options)
     if render is not None:
         from synergrasp.experiment.render import render_reach
 
         render_reach(scene, run.data, render)
-    return ReachResult(spec, grasp_type, correction, palm_error_m, palm_error_rad, tracking, bool(success), rise,
-                       np.array(run.hand_ctrl), stopped, np.array(plan.motors), tuple(coupling.motor_names))
+    return ReachResult(spec, grasp_type, correction, arm.palm_error_m, arm.palm_error_rad, arm.tracking_error_m,
+                       success, rise, np.array(hand.motors), hand.stopped, np.array(prediction.motors),
+                       tuple(networks.coupling.motor_names))
+
+
+def reach_posture(scene: TableScene, options: ReachOptions) -> tuple[str, ...]:
+    """The motors held at the planned value from the start (``options.posture``, else the scene's)."""
+    return scene.posture_motors if options.posture is None else options.posture
+
+
+def reach_start(networks: GraspNetworks, scene: TableScene, prediction: GraspPrediction,
+                options: ReachOptions) -> np.ndarray:
+    """The hand's motors (nu,) [rad] for reach and approach (:func:`approach_posture` of the networks' motors),
+    after checking that the networks drive the scene's hand."""
+    coupling = networks.coupling
+    if tuple(coupling.motor_names) != scene.motor_names:
+        raise InvalidParameterError(f"The networks' hand motors {coupling.motor_names} are not the scene's "
+                                    f"{scene.motor_names}.")
+    return approach_posture(coupling.motor_lower, coupling.motor_upper, coupling.motor_names, options.preshape,
+                            planned=prediction.motors, posture=reach_posture(scene, options))
+
+
+def reach_success(start_position: np.ndarray, end_position: np.ndarray, on_table: bool,
+                  options: ReachOptions) -> tuple[bool, float]:
+    """Whether the object was lifted and held (it rose by at least ``lift - drop_tolerance`` and no longer touches
+    the table), and its rise [m]."""
+    rise = float(end_position[2] - start_position[2])
+    return bool(rise >= options.plan.lift - options.drop_tolerance and not on_table), rise
 
 
 def approach_posture(lower: np.ndarray, upper: np.ndarray, motor_names: tuple[str, ...],
@@ -319,6 +492,6 @@ def reach_to_grasp(networks: GraspNetworks, spec: str, grasp_type: str, *, corre
                      render=render)
 
 
-__all__ = ["OBJECT_XY", "ROBOT", "ReachOptions", "ReachResult", "ReachSimulation", "approach_posture",
-           "reach_scene",
-           "reach_to_grasp", "run_reach"]
+__all__ = ["OBJECT_XY", "PHASES", "ROBOT", "ArmCommand", "ArmOutcome", "ArmSequencer", "HandSequencer", "ReachOptions",
+           "ReachResult", "ReachSimulation", "RobotReadout", "approach_posture", "hand_thresholds", "reach_posture",
+           "reach_scene", "reach_start", "reach_success", "reach_to_grasp", "run_reach"]
