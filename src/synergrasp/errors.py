@@ -37,3 +37,7 @@ class MeshError(SynergraspError):
 
 class FileFormatError(SynergraspError):
     """A data file (grasps, model, recording) that is not of the expected format or holds invalid values."""
+
+
+class DependencyError(SynergraspError):
+    """An optional dependency (ROS 1, Ray, ...) that a command needs is not installed; the message says how."""

@@ -30,20 +30,30 @@ def run_experiment_command(args: argparse.Namespace) -> int:
     from synergrasp.ensemble.files import read_mnn
 
     networks = read_mnn(args.model)
-    specs = None
-    if args.grasps:
-        from synergrasp.io.robot_grasps import read_robot_grasps
-
-        specs = list(read_robot_grasps(args.grasps).columns["object_spec"])
+    specs = database_specs(args.grasps)
     with progress("experiment", 2 * len(PAPER1_GRASPS), quiet=args.quiet or args.json) as bar:
         result = run_experiment(networks, PAPER1_GRASPS, database_specs=specs, progress=bar,
                                 workers=args.workers)
-    if args.json:
+    print_experiment(result, args.json)
+    return 0
+
+
+def database_specs(grasps: str | None) -> list[str] | None:
+    """The object specs of the robot grasp file ``grasps`` (None: none given)."""
+    if not grasps:
+        return None
+    from synergrasp.io.robot_grasps import read_robot_grasps
+
+    return list(read_robot_grasps(grasps).columns["object_spec"])
+
+
+def print_experiment(result, as_json: bool) -> None:
+    """Print an :class:`~synergrasp.experiment.ExperimentResult` as JSON or as a table with the success rates."""
+    if as_json:
         print_json(result.to_dict())
-        return 0
+        return
     rows = [(g.object, g.grasp, "yes" if g.seen_in_training else "no", f"{g.palm_error_m * 1000:.1f}",
              f"{g.palm_error_rad:.3f}", "yes" if g.success else "no", "yes" if g.success_without_correction else "no")
             for g in result.grasps]
     print_table(rows, ("object", "grasp", "seen", "palm error [mm]", "[rad]", "held", "held without correction"))
     print(f"success_rate {result.success_rate:.2f} (without correction {result.success_rate_without_correction:.2f})")
-    return 0

@@ -43,6 +43,7 @@ COMMAND_MODULES = (
     "reach",
     "experiment",
     "demo",
+    "ros",
 )
 
 

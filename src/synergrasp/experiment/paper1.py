@@ -18,6 +18,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
@@ -143,9 +144,26 @@ def run_experiment(networks: GraspNetworks, grasps: Sequence[tuple[str, str]] = 
     runs = [(spec, grasp_type, correction, renders.get(k) if correction else None)
             for k, (spec, grasp_type) in enumerate(grasps) for correction in (True, False)]
     results = run_tasks(_run_one, runs, workers=workers, setup_args=(networks, options), progress=progress)
+    return experiment_result(grasps, results, training)
+
+
+class RunOutcome(Protocol):
+    """What the experiment keeps of one reach (a :class:`~synergrasp.experiment.reach.ReachResult`, or the
+    outcome of a reach over ROS)."""
+
+    palm_error_m: float
+    palm_error_rad: float
+    success: bool
+    object_rise: float
+
+
+def experiment_result(grasps: Sequence[tuple[str, str]], runs: Sequence[RunOutcome],
+                      training: Sequence[str]) -> ExperimentResult:
+    """The experiment's records from its ``runs``: per grasp of ``grasps``, the run with correction then the run
+    without; ``training``: the training objects' specs (:func:`training_objects`)."""
     records = []
     for k, (spec, grasp_type) in enumerate(grasps):
-        with_correction, without = results[2 * k], results[2 * k + 1]
+        with_correction, without = runs[2 * k], runs[2 * k + 1]
         records.append(ExperimentGrasp(spec, grasp_type, seen_in_training(spec, training),
                                        with_correction.palm_error_m, with_correction.palm_error_rad,
                                        with_correction.success, without.success, with_correction.object_rise,

@@ -1,0 +1,66 @@
+"""``synergrasp ros``: paper 1's reach-to-grasp as ROS 1 nodes, the experiment over a real master, bags for ROS 2."""
+
+from __future__ import annotations
+
+import argparse
+
+from synergrasp.cli.output import progress
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "ros", help="paper 1's planner, controllers and robot as ROS 1 nodes; the experiment over them; bag export",
+        description="ROS 1 (Debian's ros-core and python3-rospy; docs/ros.md has the topics and message layouts). "
+        "'ros experiment MODEL' starts a master on loopback (or uses ROS_MASTER_URI) and the four nodes, and runs "
+        "paper 1's ten grasps over the topics, with the records of 'synergrasp experiment'. 'ros NODE' runs one node.")
+    commands = parser.add_subparsers(dest="ros_command", metavar="NODE|experiment|export", required=True)
+    for node, help_text in (("planner", "the networks: grasp requests -> synergy coefficients and palm pose"),
+                            ("hand_controller", "the synergy-space closing on the measured efforts"),
+                            ("arm_controller", "the reach's phases and the CLIK along the planned path"),
+                            ("sim", "the MuJoCo LWR 4+ and SVH as the robot, in lock step with /clock")):
+        node_parser = commands.add_parser(node, help=help_text)
+        if node in ("planner", "hand_controller"):
+            node_parser.add_argument("--model", required=True, help="model file written by 'synergrasp mnn train'")
+        node_parser.set_defaults(handler=run_node, node=node)
+    experiment = commands.add_parser("experiment", help="paper 1's ten grasps over the ROS nodes")
+    experiment.add_argument("model", help="model file written by 'synergrasp mnn train'")
+    experiment.add_argument("--grasps", metavar="ROBOT_GRASPS.h5",
+                            help="the robot grasp file the model was trained on (tells which objects were seen)")
+    experiment.add_argument("--bag", metavar="FILE.bag", help="record every topic into this ROS 1 bag")
+    experiment.add_argument("--json", action="store_true")
+    experiment.add_argument("--quiet", action="store_true", help="no progress bar")
+    experiment.set_defaults(handler=run_experiment)
+    export = commands.add_parser("export", help="a ROS 1 bag as a ROS 2 bag or an MCAP file (rosbags)")
+    export.add_argument("bag", help="ROS 1 bag")
+    export.add_argument("--to", choices=("ros2", "mcap"), required=True)
+    export.add_argument("--out", required=True, help="the ROS 2 bag folder, or the .mcap file")
+    export.set_defaults(handler=run_export)
+
+
+def run_node(args: argparse.Namespace) -> int:
+    from synergrasp.ros import nodes
+
+    runner = {"planner": lambda: nodes.run_planner(args.model), "arm_controller": nodes.run_arm_controller,
+              "hand_controller": lambda: nodes.run_hand_controller(args.model), "sim": nodes.run_sim}[args.node]
+    runner()
+    return 0
+
+
+def run_experiment(args: argparse.Namespace) -> int:
+    from synergrasp.cli.experiment import database_specs, print_experiment
+    from synergrasp.experiment import PAPER1_GRASPS
+    from synergrasp.ros.experiment import run_ros_experiment
+
+    with progress("ros experiment", 2 * len(PAPER1_GRASPS), quiet=args.quiet or args.json) as bar:
+        result, _ = run_ros_experiment(args.model, PAPER1_GRASPS, database_specs=database_specs(args.grasps),
+                                       bag=args.bag, progress=bar)
+    print_experiment(result, args.json)
+    return 0
+
+
+def run_export(args: argparse.Namespace) -> int:
+    from synergrasp.ros.bags import export_bag
+
+    count = export_bag(args.bag, args.out, args.to)
+    print(f"{args.out}: {count} messages")
+    return 0

@@ -1,0 +1,126 @@
+"""Paper 1 over ROS 1: a real master on loopback (never a mock), the four nodes as processes, the experiment over the
+topics against the in-process experiment grasp by grasp; bags for ROS 2; ROS missing said in one line."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from synergrasp.errors import DependencyError
+from synergrasp.ros.runtime import INSTALL, import_rospy
+
+
+def _ros_or_skip() -> None:
+    try:
+        import_rospy()
+    except DependencyError:
+        pytest.skip("ROS 1 is not installed (the README's test command installs it)")
+
+
+def test_a_ros_command_without_ros_says_how_to_install_it_in_one_line(tmp_path):
+    environment = {**os.environ, "SYNERGRASP_ROS_PYTHONPATH": str(tmp_path / "nowhere")}
+    done = subprocess.run([sys.executable, "-m", "synergrasp", "ros", "sim"], capture_output=True, text=True,
+                          env=environment, timeout=120, cwd=tmp_path)
+    if "rospy" in sys.modules and not done.returncode:
+        pytest.skip("rospy is importable without the Debian folder here")
+    assert done.returncode == 2
+    assert done.stderr.strip() == f"synergrasp ros: error: ROS 1 is not installed; on Debian 12: {INSTALL}"
+
+
+def test_our_messages_round_trip_through_a_ros1_bag_and_its_ros2_and_mcap_exports(tmp_path, capsys):
+    """Messages of our genpy-built types and standard ones, written to a ROS 1 bag by rosbag, exported by
+    ``synergrasp ros export`` and read back by rosbags with the definitions the exported bag carries."""
+    _ros_or_skip()
+    rospy = import_rospy()
+    import rosbag
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+    from sensor_msgs.msg import JointState
+
+    from synergrasp.cli import main
+    from synergrasp.ros.messages import message_types, pose_message
+
+    types = message_types()
+    rng = np.random.default_rng(0)
+    written = []
+    with rosbag.Bag(str(tmp_path / "run.bag"), "w") as bag:
+        for step in range(5):
+            state = types["ReachState"](run=3, step=step, contact_force=float(rng.normal()), object_on_table=bool(step % 2))
+            state.joints = JointState(name=["a1", "a2"], position=list(rng.normal(size=2)), velocity=[0.0, 1.0],
+                                      effort=[2.0, 3.0])
+            state.object = pose_message(rng.normal(size=3), [1.0, 0.0, 0.0, 0.0])
+            bag.write("/synergrasp/state", state, t=rospy.Time(1000 + step))
+            bag.write("/joint_states", state.joints, t=rospy.Time(1000 + step))
+            written.append(state)
+    for kind in ("ros2", "mcap"):
+        out = tmp_path / f"run_{kind}"
+        assert main(["ros", "export", str(tmp_path / "run.bag"), "--to", kind, "--out", str(out)]) == 0
+        assert capsys.readouterr().out.strip() == f"{out}: 10 messages"
+        typestore = get_typestore(Stores.ROS2_HUMBLE)
+        states = []
+        with Reader(out) as reader:
+            assert reader.connections[0].msgtype in ("synergrasp_msgs/msg/ReachState", "sensor_msgs/msg/JointState")
+            for connection in reader.connections:
+                if connection.msgtype not in typestore.types:
+                    typestore.register(get_types_from_msg(connection.msgdef.data.split("=" * 80)[0],
+                                                          connection.msgtype))
+            for connection, stamp, raw in reader.messages():
+                if connection.topic == "/synergrasp/state":
+                    states.append((stamp, typestore.deserialize_cdr(raw, connection.msgtype)))
+        assert [stamp for stamp, _ in states] == [(1000 + k) * 10**9 for k in range(5)]
+        for (_, read), state in zip(states, written):
+            assert (read.run, read.step, read.object_on_table) == (3, state.step, state.object_on_table)
+            assert read.contact_force == state.contact_force
+            np.testing.assert_array_equal(read.joints.position, state.joints.position)
+            assert read.object.position.z == state.object.position.z
+    assert main(["ros", "export", str(tmp_path / "run.bag"), "--to", "mcap", "--out", str(tmp_path / "run_mcap")]) == 2
+    assert "exists" in capsys.readouterr().err
+
+
+def test_a_master_of_our_own_starts_on_loopback_and_stops(monkeypatch):
+    _ros_or_skip()
+    from synergrasp.ros.runtime import Master, master_online
+
+    monkeypatch.delenv("ROS_MASTER_URI", raising=False)
+    with Master() as master:
+        assert master.own and master.uri.startswith("http://127.0.0.1:") and master_online(master.uri)
+        process = master.process
+    assert process.poll() is not None and not master_online(master.uri)
+
+
+@pytest.mark.slow
+def test_the_experiment_over_ros_gives_the_in_process_outcomes_grasp_by_grasp(tmp_path, monkeypatch):
+    """Two of paper 1's grasps (four runs) through a real master and the four node processes, in lock step: every
+    outcome equals ``run_experiment``'s, the physics to the bit (the palm's angle error to 1e-9 rad: the palm pose
+    travels as a quaternion)."""
+    _ros_or_skip()
+    from synergrasp.ensemble.files import write_mnn
+    from synergrasp.experiment import PAPER1_GRASPS, run_experiment
+    from synergrasp.ros.experiment import run_ros_experiment
+
+    from synergrasp.ensemble import train_grasp_networks
+    from synergrasp.robots import load_robot
+
+    from _mnn_data import synthetic_robot_grasps
+
+    monkeypatch.delenv("ROS_MASTER_URI", raising=False)
+    networks = train_grasp_networks(synthetic_robot_grasps(), load_robot("schunk_svh"), 3)
+    model = tmp_path / "mnn.h5"
+    write_mnn(model, networks)
+    grasps = [PAPER1_GRASPS[1], PAPER1_GRASPS[5]]
+    expected = run_experiment(networks, grasps, workers=2)
+    over_ros, runs = run_ros_experiment(model, grasps, bag=tmp_path / "experiment.bag")
+    assert len(runs) == 4 and all(run.steps > 1000 for run in runs)
+    for ours, theirs in zip(over_ros.grasps, expected.grasps):
+        assert (ours.object, ours.grasp, ours.seen_in_training) == (theirs.object, theirs.grasp,
+                                                                     theirs.seen_in_training)
+        assert (ours.success, ours.success_without_correction) == (theirs.success, theirs.success_without_correction)
+        assert (ours.object_rise, ours.object_rise_without_correction, ours.palm_error_m) == (
+            theirs.object_rise, theirs.object_rise_without_correction, theirs.palm_error_m)
+        assert ours.palm_error_rad == pytest.approx(theirs.palm_error_rad, abs=1e-9)
+    assert Path(tmp_path / "experiment.bag").stat().st_size > 0
