@@ -50,7 +50,8 @@ def test_our_messages_round_trip_through_a_ros1_bag_and_its_ros2_and_mcap_export
     written = []
     with rosbag.Bag(str(tmp_path / "run.bag"), "w") as bag:
         for step in range(5):
-            state = types["ReachState"](run=3, step=step, contact_force=float(rng.normal()), object_on_table=bool(step % 2))
+            state = types["ReachState"](run=3, step=step, contact_force=float(rng.normal()),
+                                        object_on_table=bool(step % 2))
             state.joints = JointState(name=["a1", "a2"], position=list(rng.normal(size=2)), velocity=[0.0, 1.0],
                                       effort=[2.0, 3.0])
             state.object = pose_message(rng.normal(size=3), [1.0, 0.0, 0.0, 0.0])

@@ -2,10 +2,10 @@
 
 A grasp or model file names its hand and object as the command line did: a built-in name (``barrett``), a spec
 (``box:length=0.1,width=0.05,height=0.15``, ``menagerie:shadow_hand``) or a path (a mesh, an MJCF file, an object
-folder, possibly ending in ``?scale=S``; a hand, in ``?sidecar=PATH``). A relative path given on the command line is relative to the working
-directory, which another command, run from elsewhere, does not share. So a path is stored relative to the folder of
-the file that names it, as MJCF and URDF files name their meshes, and made whole again from that folder when the file
-is read: a dataset moved together with its meshes still finds them.
+folder, possibly ending in ``?scale=S``; a hand, in ``?sidecar=PATH``). A relative path given on the command line
+is relative to the working directory, which another command, run from elsewhere, does not share. So a path is
+stored relative to the folder of the file that names it, as MJCF and URDF files name their meshes, and made whole
+again from that folder when the file is read: a dataset moved together with its meshes still finds them.
 
 Files written before this rule stored the path as given; when the file-relative path does not exist and the stored
 one does (from the working directory), the stored one is used.

@@ -5,7 +5,9 @@ synergy-space correction, with the records of ``synergrasp experiment`` (:func:`
 Per grasp: a ``GraspRequest`` to the planner, its ``GraspPlan``; per run: a ``Run`` message (the approach posture
 from the plan, as ``synergrasp experiment`` takes it), then the nodes go in lock step until the arm controller's
 ``ArmOutcome``; success is judged from the object's pose and table contact at that last step, as the sim's state
-showed them to the arm (the object risen by the lift less the tolerance, off the table). Runs are :data:`RUN_SPACING` seconds apart in sim time. ``bag``: every topic
+showed them to the arm (the object risen by the lift less the tolerance, off the table). Runs are
+:data:`RUN_SPACING` seconds apart in sim time; requests and runs are numbered from a base taken from the clock, so
+two experiments against the same running nodes do not mix. ``bag``: every topic
 recorded by ``rosbag record`` into a ROS 1 bag.
 """
 
@@ -112,19 +114,21 @@ def run_ros_experiment(model: str | os.PathLike[str], grasps: Sequence[tuple[str
                                             start_new_session=True, env={**os.environ, "ROS_MASTER_URI": master.uri})
                 time.sleep(2.0)  # rosbag subscribes to the topics
             outcomes: list[RosRunOutcome] = []
-            number = 0
-            for request, (spec, grasp_type) in enumerate(grasps, start=1):
+            base = (int(time.time()) % 2**21) << 10  # this experiment's numbers: 1024 of them, new every second
+            for index, (spec, grasp_type) in enumerate(grasps):
+                request = base + index
                 requests.publish(types["GraspRequest"](request=request, object=spec, grasp=grasp_type))
                 plan = inbox.take("plan", 0, request, timeout=RUN_TIMEOUT)
                 prediction = prediction_of(plan)
                 open_motors = reach_start(networks, reach_scene(spec, options), prediction, options)
                 open_joints = networks.coupling.joints(open_motors)
                 for correction in (True, False):
-                    number += 1
+                    count = len(outcomes) + 1
+                    number = base + count
                     inbox.start_run(number)
                     runs.publish(types["Run"](run=number, request=request, object=spec, grasp=grasp_type,
                                               correction=correction, open_motors=list(open_motors),
-                                              open_joints=list(open_joints), start_time=number * RUN_SPACING))
+                                              open_joints=list(open_joints), start_time=count * RUN_SPACING))
                     outcome = inbox.take("outcome", number, 0, timeout=RUN_TIMEOUT)
                     success, rise = reach_success(np.array(outcome.start_object_position),
                                                   np.array(outcome.end_object_position),
@@ -132,10 +136,11 @@ def run_ros_experiment(model: str | os.PathLike[str], grasps: Sequence[tuple[str
                     outcomes.append(RosRunOutcome(outcome.palm_error_m, outcome.palm_error_rad,
                                                   outcome.tracking_error_m, success, rise, int(outcome.last_step)))
                     if progress is not None:
-                        progress(number, 2 * len(grasps))
+                        progress(count, 2 * len(grasps))
         finally:
             if recorder is not None:
                 stop_processes([recorder])
             stop_processes(processes)
-            rospy.signal_shutdown("experiment over")
+            if master.own:  # this process's node dies with our master (rospy keeps one node a process)
+                rospy.signal_shutdown("experiment over")
     return experiment_result(grasps, outcomes, training_objects(networks, database_specs)), tuple(outcomes)

@@ -106,7 +106,8 @@ def message_types() -> dict[str, type]:
 
     dependencies = {"std_msgs/Header": Header, "sensor_msgs/JointState": JointState, "geometry_msgs/Pose": Pose,
                     "geometry_msgs/Point": Point, "geometry_msgs/Quaternion": Quaternion}
-    appendix = "".join(f"\n{_SEPARATOR}\nMSG: {name}\n{_own_text(cls._full_text)}" for name, cls in dependencies.items())
+    appendix = "".join(f"\n{_SEPARATOR}\nMSG: {name}\n{_own_text(cls._full_text)}"
+                       for name, cls in dependencies.items())
     types = {}
     for name, text in DEFINITIONS.items():
         generated = genpy.dynamic.generate_dynamic(f"{PACKAGE}/{name}", text + appendix)

@@ -45,7 +45,9 @@ WAIT = 120.0
 
 class Inbox:
     """Messages by (topic role, run, step), kept until taken; a role's messages of other runs are dropped as a new
-    run starts (:meth:`start_run`)."""
+    run starts (:meth:`start_run`). Run and request numbers are the sender's: ``ros experiment`` numbers them from
+    a base of its own (:func:`synergrasp.ros.experiment.run_ros_experiment`), so two experiments against the same
+    nodes do not mix."""
 
     def __init__(self) -> None:
         self._messages: dict[tuple[str, int, int], object] = {}
@@ -84,14 +86,14 @@ class Inbox:
                 self._ready.wait(min(left, 0.5))
             return self._messages[(role, run, step)] if keep else self._messages.pop((role, run, step))
 
-    def next_run(self, after: int) -> object | None:
-        """The first run message numbered above ``after``, or None at shutdown."""
+    def next(self, role: str) -> object | None:
+        """The earliest come message of ``role`` still here, whatever its numbers, or None at shutdown."""
         rospy = import_rospy()
         with self._ready:
             while not rospy.is_shutdown():
-                runs = sorted(k for k in self._messages if k[0] == "run" and k[1] > after)
-                if runs:
-                    return self._messages.pop(runs[0])
+                key = next((k for k in self._messages if k[0] == role), None)
+                if key is not None:
+                    return self._messages.pop(key)
                 self._ready.wait(0.5)
         return None
 
@@ -137,9 +139,7 @@ class _Scenes:
 
 def _runs(inbox: Inbox, scenes: _Scenes) -> Iterator[tuple[object, object]]:
     """Each ``Run`` message in turn (the inbox moved on to it) with its object's table scene, until shutdown."""
-    last = 0
-    while (run := inbox.next_run(last)) is not None:
-        last = run.run
+    while (run := inbox.next("run")) is not None:
         inbox.start_run(run.run)
         yield run, scenes(run.object)
 
@@ -156,13 +156,7 @@ def run_planner(model: str | Path) -> None:
     plans = _publisher("plan", "GraspPlan")
     _subscribe(inbox, ("request",))
     Plan = message_types()["GraspPlan"]
-    done = 0
-    while not rospy.is_shutdown():
-        try:
-            request = inbox.take("request", 0, done + 1, timeout=3600.0)
-        except TimeoutError:
-            continue
-        done = request.request
+    while (request := inbox.next("request")) is not None:
         prediction = predict_grasp(networks, request.object, request.grasp)
         message = Plan(request=request.request, hand_synergies=list(prediction.hand_synergies),
                        motors=list(prediction.motors), motor_names=list(networks.coupling.motor_names),

@@ -1,6 +1,7 @@
 """ROS 1 from Debian's own archive, found and started: the Python client library and a master on loopback.
 
-Debian 12 ships ROS 1 (Noetic's 1.15 client library) for its system Python 3.11 under ``/usr/lib/python3/dist-packages``.
+Debian 12 ships ROS 1 (Noetic's 1.15 client library) for its system Python 3.11 under
+``/usr/lib/python3/dist-packages``.
 :func:`import_rospy` makes it importable from any Python 3.11 (a virtual environment too) by appending that folder
 (or ``$SYNERGRASP_ROS_PYTHONPATH``) to ``sys.path``, after everything else: the environment's own NumPy and
 friends stay first. :class:`Master` is a ``rosmaster`` process of our own on a free loopback port, or the master
