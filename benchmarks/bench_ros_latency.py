@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from synergrasp.ros.messages import message_types
-from synergrasp.ros.nodes import Inbox, _publisher, _subscribe
+from synergrasp.ros.nodes import Inbox, publisher, subscribe
 from synergrasp.ros.runtime import Master, import_rospy
 
 ECHO = "/synergrasp/bench/echo"
@@ -68,9 +68,9 @@ def main() -> None:
         try:
             rospy.init_node("synergrasp_bench", disable_signals=True)
             inbox = Inbox()
-            _subscribe(inbox, ("plan", "state"))
-            requests, runs = _publisher("request", "GraspRequest"), _publisher("run", "Run")
-            arm, hand = _publisher("arm_command", "ArmCommand"), _publisher("hand_command", "HandCommand")
+            subscribe(inbox, ("plan", "state"))
+            requests, runs = publisher("request", "GraspRequest"), publisher("run", "Run")
+            arm, hand = publisher("arm_command", "ArmCommand"), publisher("hand_command", "HandCommand")
             echo = rospy.Publisher(ECHO, types["HandCommand"], queue_size=1000, tcp_nodelay=True)
             back = Inbox()
             rospy.Subscriber(BACK, types["HandCommand"], back.callback("back"), queue_size=1000, tcp_nodelay=True)

@@ -25,7 +25,7 @@ import numpy as np
 
 from synergrasp.progress import ProgressCallback
 from synergrasp.ros.messages import message_types
-from synergrasp.ros.nodes import NODES, TOPICS, Inbox, _publisher, _subscribe, prediction_of
+from synergrasp.ros.nodes import NODES, TOPICS, Inbox, publisher, subscribe, prediction_of
 from synergrasp.ros.runtime import Master, import_rospy
 
 RUN_SPACING = 1000.0
@@ -105,8 +105,8 @@ def run_ros_experiment(model: str | os.PathLike[str], grasps: Sequence[tuple[str
         try:
             rospy.init_node("synergrasp_experiment", disable_signals=True)
             inbox = Inbox()
-            _subscribe(inbox, ("plan", "outcome"))
-            requests, runs = _publisher("request", "GraspRequest"), _publisher("run", "Run")
+            subscribe(inbox, ("plan", "outcome"))
+            requests, runs = publisher("request", "GraspRequest"), publisher("run", "Run")
             _wait_connected({"request": (requests, 1), "run": (runs, 3)}, processes)
             if bag is not None:
                 recorder = subprocess.Popen(["rosbag", "record", "-O", str(bag), *TOPICS.values()],

@@ -52,9 +52,9 @@ class Inbox:
     def __init__(self) -> None:
         self._messages: dict[tuple[str, int, int], object] = {}
         self._ready = threading.Condition()
-        self.run = -1
 
     def callback(self, role: str) -> Callable[[object], None]:
+        """The subscriber callback that keeps the messages of topic ``role``."""
         def put(message: object) -> None:
             step = int(getattr(message, "step", getattr(message, "request", 0)))
             key = (role, int(getattr(message, "run", 0)), step)
@@ -64,8 +64,8 @@ class Inbox:
         return put
 
     def start_run(self, run: int) -> None:
+        """Drop the messages of other runs (but runs and plans)."""
         with self._ready:
-            self.run = run
             for key in [k for k in self._messages if k[0] not in ("run", "plan") and k[1] != run]:
                 del self._messages[key]
 
@@ -98,7 +98,8 @@ class Inbox:
         return None
 
 
-def _subscribe(inbox: Inbox, roles: tuple[str, ...]) -> None:
+def subscribe(inbox: Inbox, roles: tuple[str, ...]) -> None:
+    """Subscribe ``inbox`` to the topics of ``roles`` (keys of :data:`TOPICS`)."""
     rospy, types = import_rospy(), message_types()
     kinds = {"request": "GraspRequest", "plan": "GraspPlan", "run": "Run", "state": "ReachState",
              "arm_command": "ArmCommand", "hand_command": "HandCommand", "outcome": "ArmOutcome"}
@@ -106,7 +107,7 @@ def _subscribe(inbox: Inbox, roles: tuple[str, ...]) -> None:
         rospy.Subscriber(TOPICS[role], types[kinds[role]], inbox.callback(role), queue_size=1000, tcp_nodelay=True)
 
 
-def _publisher(role: str, kind: str):
+def publisher(role: str, kind: str):
     """A publisher of our messages, latched: a node that subscribes late (at start-up) still gets the last one."""
     rospy = import_rospy()
     return rospy.Publisher(TOPICS[role], message_types()[kind], queue_size=1000, tcp_nodelay=True, latch=True)
@@ -153,8 +154,8 @@ def run_planner(model: str | Path) -> None:
     networks = read_mnn(model)
     rospy.init_node("synergrasp_planner", disable_signals=True)
     inbox = Inbox()
-    plans = _publisher("plan", "GraspPlan")
-    _subscribe(inbox, ("request",))
+    plans = publisher("plan", "GraspPlan")
+    subscribe(inbox, ("request",))
     Plan = message_types()["GraspPlan"]
     while (request := inbox.next("request")) is not None:
         prediction = predict_grasp(networks, request.object, request.grasp)
@@ -206,8 +207,8 @@ def run_arm_controller() -> None:
     rospy.init_node("synergrasp_arm_controller", disable_signals=True)
     options = ReachOptions()
     scenes, inbox, readout = _Scenes(options), Inbox(), _StateReadout()
-    _subscribe(inbox, ("run", "plan", "state"))
-    commands, outcomes = _publisher("arm_command", "ArmCommand"), _publisher("outcome", "ArmOutcome")
+    subscribe(inbox, ("run", "plan", "state"))
+    commands, outcomes = publisher("arm_command", "ArmCommand"), publisher("outcome", "ArmOutcome")
     Command, Outcome = message_types()["ArmCommand"], message_types()["ArmOutcome"]
     for run, scene in _runs(inbox, scenes):
         prediction = prediction_of(inbox.take("plan", 0, run.request, keep=True))
@@ -247,8 +248,8 @@ def run_hand_controller(model: str | Path) -> None:
     rospy.init_node("synergrasp_hand_controller", disable_signals=True)
     options = ReachOptions()
     scenes, inbox = _Scenes(options), Inbox()
-    _subscribe(inbox, ("run", "plan", "state", "arm_command", "outcome"))
-    commands = _publisher("hand_command", "HandCommand")
+    subscribe(inbox, ("run", "plan", "state", "arm_command", "outcome"))
+    commands = publisher("hand_command", "HandCommand")
     Command = message_types()["HandCommand"]
     for run, scene in _runs(inbox, scenes):
         prediction = prediction_of(inbox.take("plan", 0, run.request, keep=True))
@@ -281,8 +282,8 @@ def run_sim() -> None:
     rospy.init_node("synergrasp_sim", disable_signals=True)
     options = ReachOptions()
     scenes, inbox = _Scenes(options), Inbox()
-    _subscribe(inbox, ("run", "arm_command", "hand_command", "outcome"))
-    states = _publisher("state", "ReachState")
+    subscribe(inbox, ("run", "arm_command", "hand_command", "outcome"))
+    states = publisher("state", "ReachState")
     joint_states = rospy.Publisher(TOPICS["joint_states"], JointState, queue_size=100, tcp_nodelay=True)
     clock = rospy.Publisher(TOPICS["clock"], Clock, queue_size=100, tcp_nodelay=True)
     State = message_types()["ReachState"]
