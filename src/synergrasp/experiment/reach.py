@@ -13,6 +13,11 @@
    ramp straight to the networks' motor target.
 5. The palm lifts by ``lift`` and holds for ``hold_time``. Success: at the end the object has risen by at least
    ``lift - drop_tolerance`` and touches the table no more.
+
+The code is split where a robot splits it: :class:`ArmSequencer` (the phases and the CLIK, one :class:`ArmCommand`
+per physics step, reading the robot through a :class:`RobotReadout`), :class:`HandSequencer` (the closing, from the
+arm's phase and the measured efforts) and :class:`ReachSimulation` (the robot). :func:`run_reach` drives the three
+in one process; :mod:`synergrasp.ros` runs them as nodes, with the same results.
 """
 
 from __future__ import annotations
