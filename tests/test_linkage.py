@@ -115,6 +115,7 @@ def test_the_gripper_under_its_own_servo_rests_where_the_model_puts_it(gripper):
     """The servo's control from ``actuator_controls`` (an affine servo, control = 10 x tendon length) brings the
     MuJoCo model, gravity and contacts off, to the joints of the kinematic model."""
     model = gripper.mj_model
+    flags = int(model.opt.disableflags)
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_GRAVITY)
     data = mujoco.MjData(model)
     try:
@@ -126,7 +127,7 @@ def test_the_gripper_under_its_own_servo_rests_where_the_model_puts_it(gripper):
                 mujoco.mj_step(model, data)
             np.testing.assert_allclose(data.qpos, gripper.joints_from_actuated(np.array([a])), atol=3e-3)
     finally:
-        model.opt.disableflags = 0
+        model.opt.disableflags = flags
 
 
 def test_each_finger_of_the_linkage_is_one_digit_with_its_pad_as_the_tip(gripper):

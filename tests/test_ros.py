@@ -23,11 +23,12 @@ def _ros_or_skip() -> None:
 
 
 def test_a_ros_command_without_ros_says_how_to_install_it_in_one_line(tmp_path):
+    """A process in which rospy cannot be imported (on the system Python, Debian's folder is on the path whatever
+    ``SYNERGRASP_ROS_PYTHONPATH`` says, so the import is blocked instead)."""
+    blocked = "import sys; sys.modules['rospy'] = None; from synergrasp.cli import main; sys.exit(main(['ros', 'sim']))"
     environment = {**os.environ, "SYNERGRASP_ROS_PYTHONPATH": str(tmp_path / "nowhere")}
-    done = subprocess.run([sys.executable, "-m", "synergrasp", "ros", "sim"], capture_output=True, text=True,
-                          env=environment, timeout=120, cwd=tmp_path)
-    if "rospy" in sys.modules and not done.returncode:
-        pytest.skip("rospy is importable without the Debian folder here")
+    done = subprocess.run([sys.executable, "-c", blocked], capture_output=True, text=True, env=environment,
+                          timeout=120, cwd=tmp_path)
     assert done.returncode == 2
     assert done.stderr.strip() == f"synergrasp ros: error: ROS 1 is not installed; on Debian 12: {INSTALL}"
 

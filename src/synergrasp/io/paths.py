@@ -14,6 +14,7 @@ one does (from the working directory), the stored one is used.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 from synergrasp.robots.model import split_sidecar, with_sidecar
@@ -54,26 +55,25 @@ def _resolved_path(path: str, folder: str | os.PathLike[str]) -> str:
     return str(joined)
 
 
-def stored_spec(spec: str, folder: str | os.PathLike[str]) -> str:
-    """``spec`` as a file in ``folder`` stores it: a path (and a hand's ``?sidecar=`` path) relative to ``folder``
-    (a path on another drive stays absolute); anything else unchanged."""
+def _map_paths(spec: str, folder: str | os.PathLike[str], path: Callable[[str, str | os.PathLike[str]], str]) -> str:
+    """``spec`` with ``path(p, folder)`` in place of each path ``p`` it names (its own and a ``?sidecar=`` one)."""
     head, sidecar = split_sidecar(spec)
     if sidecar is not None:
-        return with_sidecar(stored_spec(head, folder), _stored_path(sidecar, folder))
+        return with_sidecar(_map_paths(head, folder, path), path(sidecar, folder))
     if not is_path_spec(spec):
         return spec
     head, tail = _split(spec)
-    return _stored_path(head, folder) + tail
+    return path(head, folder) + tail
+
+
+def stored_spec(spec: str, folder: str | os.PathLike[str]) -> str:
+    """``spec`` as a file in ``folder`` stores it: a path (and a hand's ``?sidecar=`` path) relative to ``folder``
+    (a path on another drive stays absolute); anything else unchanged."""
+    return _map_paths(spec, folder, _stored_path)
 
 
 def resolved_spec(spec: str, folder: str | os.PathLike[str]) -> str:
     """``spec`` as stored in a file in ``folder``, made whole: a relative path (and a hand's ``?sidecar=`` path)
     joined to ``folder`` (normalized); anything else unchanged. See the module docstring for files written before
     paths were stored this way."""
-    head, sidecar = split_sidecar(spec)
-    if sidecar is not None:
-        return with_sidecar(resolved_spec(head, folder), _resolved_path(sidecar, folder))
-    if not is_path_spec(spec):
-        return spec
-    head, tail = _split(spec)
-    return _resolved_path(head, folder) + tail
+    return _map_paths(spec, folder, _resolved_path)

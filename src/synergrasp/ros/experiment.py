@@ -71,9 +71,10 @@ def stop_processes(processes: list[subprocess.Popen]) -> None:
             process.wait()
 
 
-def _wait_connected(publishers: dict[str, tuple[object, int]], processes: list[subprocess.Popen]) -> None:
+def _wait_connected(publishers: list[tuple[object, int]], processes: list[subprocess.Popen]) -> None:
+    """Wait until each publisher has its count of subscribers (a node that stops first is an error)."""
     deadline = time.monotonic() + CONNECT_TIMEOUT
-    while any(publisher.get_num_connections() < count for publisher, count in publishers.values()):
+    while any(publisher.get_num_connections() < count for publisher, count in publishers):
         for process in processes:
             if process.poll() is not None:
                 message = process.stderr.read().decode(errors="replace").strip().splitlines()
@@ -107,7 +108,7 @@ def run_ros_experiment(model: str | os.PathLike[str], grasps: Sequence[tuple[str
             inbox = Inbox()
             subscribe(inbox, ("plan", "outcome"))
             requests, runs = publisher("request", "GraspRequest"), publisher("run", "Run")
-            _wait_connected({"request": (requests, 1), "run": (runs, 3)}, processes)
+            _wait_connected([(requests, 1), (runs, 3)], processes)
             if bag is not None:
                 recorder = subprocess.Popen(["rosbag", "record", "-O", str(bag), *TOPICS.values()],
                                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
