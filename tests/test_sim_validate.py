@@ -247,3 +247,23 @@ def test_bad_parameters_are_rejected_with_their_name(barrett, cylinder):
         ValidationOptions(test_time=0.0)
     with pytest.raises(InvalidParameterError, match="same number of rows"):
         validate_grasps(barrett, cylinder, np.zeros((2, 3)), np.stack([np.eye(3)] * 3), np.zeros((2, barrett.nj)))
+
+
+def test_contacts_between_picks_the_contacts_that_join_the_two_geom_sets_either_way(barrett, cylinder, wrap_grasp):
+    """On the closed wrap grasp: the hand-object contacts are those whose geoms are one of the hand's and one of
+    the object's, in either order (read contact by contact from MuJoCo's list); none join the object to itself."""
+    from synergrasp.sim.scene import contacts_between
+
+    static = physics_scene(barrett, cylinder, fixed_object=True)
+    data = mujoco.MjData(static.model)
+    execute_grasp(static, data, *wrap_grasp[:2], wrap_grasp[2],
+                  ExecutionOptions(retreat=0.0, opening=0.0, closing=float(barrett.actuated_upper.max())))
+    mujoco.mj_forward(static.model, data)
+    hand, obj = set(static.hand_geoms.tolist()), set(static.object_geoms.tolist())
+    pairs = [(int(data.contact[i].geom1), int(data.contact[i].geom2)) for i in range(data.ncon)]
+    expected = [(a in hand and b in obj) or (b in hand and a in obj) for a, b in pairs]
+    assert sum(expected) >= 3
+    np.testing.assert_array_equal(contacts_between(data, static.hand_geoms, static.object_geoms), expected)
+    np.testing.assert_array_equal(contacts_between(data, static.object_geoms, static.hand_geoms), expected)
+    assert not contacts_between(data, static.object_geoms, static.object_geoms).any()
+    assert contacts_between(data, np.zeros(0, dtype=int), static.object_geoms).shape == (data.ncon,)

@@ -364,7 +364,11 @@ def _torque_switch_sources(hand: RobotModel, couplings: tuple[str, ...]) -> list
 def contacts_between(data: mujoco.MjData, geoms_a: np.ndarray, geoms_b: np.ndarray) -> np.ndarray:
     """(ncon,) bool: which active contacts of ``data`` join a geom of ``geoms_a`` to one of ``geoms_b`` (ids)."""
     g1, g2 = data.contact.geom1[:data.ncon], data.contact.geom2[:data.ncon]
-    return (np.isin(g1, geoms_a) & np.isin(g2, geoms_b)) | (np.isin(g2, geoms_a) & np.isin(g1, geoms_b))
+    a, b = np.asarray(geoms_a, dtype=int).ravel(), np.asarray(geoms_b, dtype=int).ravel()
+    size = 1 + max(g1.max(initial=0), g2.max(initial=0), a.max(initial=0), b.max(initial=0))
+    in_a, in_b = np.zeros(size, bool), np.zeros(size, bool)  # membership by lookup (np.isin sorts: 8x slower here)
+    in_a[a], in_b[b] = True, True
+    return (in_a[g1] & in_b[g2]) | (in_a[g2] & in_b[g1])
 
 
 def set_grasp_physics(spec: mujoco.MjSpec, *, timestep: float, gravity: float) -> None:
