@@ -34,7 +34,7 @@ def echo_node() -> None:
     rospy = import_rospy()
     kind = message_types()["HandCommand"]
     rospy.init_node("synergrasp_bench_echo", disable_signals=True)
-    back = rospy.Publisher(BACK, kind, queue_size=1000, tcp_nodelay=True)
+    back = rospy.Publisher(BACK, kind, queue_size=None, tcp_nodelay=True)  # synchronous, as our publishers
     rospy.Subscriber(ECHO, kind, back.publish, queue_size=1000, tcp_nodelay=True)
     rospy.spin()
 
@@ -69,9 +69,9 @@ def main() -> None:
             rospy.init_node("synergrasp_bench", disable_signals=True)
             inbox = Inbox()
             subscribe(inbox, ("plan", "state"))
-            requests, runs = publisher("request", "GraspRequest"), publisher("run", "Run")
-            arm, hand = publisher("arm_command", "ArmCommand"), publisher("hand_command", "HandCommand")
-            echo = rospy.Publisher(ECHO, types["HandCommand"], queue_size=1000, tcp_nodelay=True)
+            requests, runs = publisher("request"), publisher("run")
+            arm, hand = publisher("arm_command"), publisher("hand_command")
+            echo = rospy.Publisher(ECHO, types["HandCommand"], queue_size=None, tcp_nodelay=True)
             back = Inbox()
             rospy.Subscriber(BACK, types["HandCommand"], back.callback("back"), queue_size=1000, tcp_nodelay=True)
             deadline = time.monotonic() + 60

@@ -95,29 +95,101 @@ def test_a_master_of_our_own_starts_on_loopback_and_stops(monkeypatch):
     assert process.poll() is not None and not master_online(master.uri)
 
 
-@pytest.mark.slow
-def test_the_experiment_over_ros_gives_the_in_process_outcomes_grasp_by_grasp(tmp_path, monkeypatch):
-    """Two of paper 1's grasps (four runs) through a real master and the four node processes, in lock step: every
-    outcome equals ``run_experiment``'s, the physics to the bit (the palm's angle error to 1e-9 rad: the palm pose
-    travels as a quaternion)."""
-    _ros_or_skip()
-    from synergrasp.ensemble.files import write_mnn
-    from synergrasp.experiment import PAPER1_GRASPS, run_experiment
-    from synergrasp.ros.experiment import run_ros_experiment
-
+@pytest.fixture(scope="module")
+def model_file(tmp_path_factory) -> Path:
+    """A model of three networks trained on the synthetic robot grasp database."""
     from synergrasp.ensemble import train_grasp_networks
+    from synergrasp.ensemble.files import write_mnn
     from synergrasp.robots import load_robot
 
     from _mnn_data import synthetic_robot_grasps
 
+    model = tmp_path_factory.mktemp("ros_model") / "mnn.h5"
+    write_mnn(model, train_grasp_networks(synthetic_robot_grasps(), load_robot("schunk_svh"), 3))
+    return model
+
+
+# A ROS client in a process of its own (rospy keeps one node a process, and the experiment test's ends with it):
+# asks the planner for a plan, starts a run on robot1 and prints the plan and the sim's first state.
+_CLIENT = """
+import json, sys
+from synergrasp.ros.messages import message_types
+from synergrasp.ros.nodes import Inbox, publisher, subscribe
+from synergrasp.ros.runtime import import_rospy
+rospy, types = import_rospy(), message_types()
+rospy.init_node("synergrasp_test_client", disable_signals=True)
+inbox = Inbox()
+subscribe(inbox, ("plan",))
+subscribe(inbox, ("state",), "robot1")
+requests, runs = publisher("request"), publisher("run", "robot1")
+while requests.get_num_connections() < 1 or runs.get_num_connections() < 3:
+    rospy.sleep(0.1)
+requests.publish(types["GraspRequest"](request=7, object="sphere:diameter=0.06", grasp="power"))
+plan = inbox.take("plan", 0, 7, timeout=60)
+runs.publish(types["Run"](run=5, request=7, object="sphere:diameter=0.06", grasp="power", correction=True,
+                          open_motors=[0.0] * len(plan.motors), open_joints=[0.0] * int(sys.argv[1]),
+                          start_time=1000.0))
+state = inbox.take("state", 5, 0, timeout=60)
+print(json.dumps({"motors": len(plan.motors), "synergies": len(plan.hand_synergies), "run": state.run,
+                  "stamp": state.header.stamp.to_sec(), "arm": list(state.joints.position[:7])}))
+"""
+
+
+def test_roslaunch_starts_the_written_package_s_nodes_in_a_robot_namespace(tmp_path, model_file, capsys):
+    """``ros package`` writes a package roslaunch finds on ROS_PACKAGE_PATH; its paper1.launch starts the planner
+    and robot1's nodes on our master: the planner answers a request, robot1's sim answers a run with its state at
+    the run's start time, its arm at the home posture."""
+    _ros_or_skip()
+    import json
+    import signal
+    import xml.etree.ElementTree as ElementTree
+
+    from synergrasp.cli import main
+    from synergrasp.experiment.reach import ReachOptions, reach_scene
+    from synergrasp.ros.runtime import Master
+
+    assert main(["ros", "package", str(tmp_path)]) == 0
+    package = Path(capsys.readouterr().out.strip())
+    assert package == tmp_path / "synergrasp_ros"
+    assert ElementTree.parse(package / "package.xml").getroot().findtext("name") == "synergrasp_ros"
+    assert os.access(package / "nodes" / "synergrasp_node", os.X_OK)
+    assert main(["ros", "package", str(tmp_path)]) == 2 and "exists" in capsys.readouterr().err
+    scene = reach_scene("sphere:diameter=0.06", ReachOptions())
+    with Master(use_existing=False) as master:
+        environment = {**os.environ, "ROS_MASTER_URI": master.uri, "ROS_PACKAGE_PATH": str(tmp_path),
+                       "ROS_HOME": str(tmp_path / "home")}
+        launch = subprocess.Popen(["roslaunch", "--wait", "synergrasp_ros", "paper1.launch",
+                                   f"model:={model_file}", "robot:=robot1"], env=environment,
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+        try:
+            client = subprocess.run([sys.executable, "-c", _CLIENT, str(len(scene.hand_qpos))], env=environment,
+                                    capture_output=True, text=True, timeout=180)
+        finally:
+            launch.send_signal(signal.SIGINT)  # roslaunch stops its nodes
+            launch.wait(timeout=60)
+    assert client.returncode == 0, client.stderr[-2000:]
+    answer = json.loads(client.stdout.strip().splitlines()[-1])
+    assert (answer["motors"], answer["synergies"], answer["run"]) == (len(scene.hand_servos), 3, 5)
+    assert answer["stamp"] == 1000.0
+    home = scene.robot.home[[scene.robot.joint_index(name) for name in scene.arm_joints]]
+    np.testing.assert_allclose(answer["arm"], home, atol=1e-12)
+
+
+@pytest.mark.slow
+def test_the_experiment_over_ros_gives_the_in_process_outcomes_grasp_by_grasp(tmp_path, model_file, monkeypatch):
+    """Paper 1's ten grasps (twenty runs) through a real master, the planner and two robots' nodes as processes, in
+    lock step: every outcome equals ``run_experiment``'s, the physics to the bit (the palm's angle error to
+    1e-9 rad: the palm pose travels as a quaternion)."""
+    _ros_or_skip()
+    from synergrasp.ensemble.files import read_mnn
+    from synergrasp.experiment import PAPER1_GRASPS, run_experiment
+    from synergrasp.ros.experiment import run_ros_experiment
+
     monkeypatch.delenv("ROS_MASTER_URI", raising=False)
-    networks = train_grasp_networks(synthetic_robot_grasps(), load_robot("schunk_svh"), 3)
-    model = tmp_path / "mnn.h5"
-    write_mnn(model, networks)
-    grasps = [PAPER1_GRASPS[1], PAPER1_GRASPS[5]]
-    expected = run_experiment(networks, grasps, workers=2)
-    over_ros, runs = run_ros_experiment(model, grasps, bag=tmp_path / "experiment.bag")
-    assert len(runs) == 4 and all(run.steps > 1000 for run in runs)
+    expected = run_experiment(read_mnn(model_file), PAPER1_GRASPS, workers=2)
+    over_ros, runs = run_ros_experiment(model_file, PAPER1_GRASPS, bag=tmp_path / "experiment.bag", robots=2)
+    assert len(runs) == 20 and all(run.steps > 1000 for run in runs)
+    assert len(over_ros.grasps) == len(expected.grasps) == 10
     for ours, theirs in zip(over_ros.grasps, expected.grasps):
         assert (ours.object, ours.grasp, ours.seen_in_training) == (theirs.object, theirs.grasp,
                                                                      theirs.seen_in_training)
@@ -125,4 +197,11 @@ def test_the_experiment_over_ros_gives_the_in_process_outcomes_grasp_by_grasp(tm
         assert (ours.object_rise, ours.object_rise_without_correction, ours.palm_error_m) == (
             theirs.object_rise, theirs.object_rise_without_correction, theirs.palm_error_m)
         assert ours.palm_error_rad == pytest.approx(theirs.palm_error_rad, abs=1e-9)
-    assert Path(tmp_path / "experiment.bag").stat().st_size > 0
+    import rosbag
+
+    with rosbag.Bag(str(tmp_path / "experiment.bag")) as recorded:  # every run, to its last step
+        outcomes = [message for _, message, _ in recorded.read_messages(
+            topics=["/robot1/synergrasp/arm/outcome", "/robot2/synergrasp/arm/outcome"])]
+        states = recorded.get_message_count(["/robot1/synergrasp/state", "/robot2/synergrasp/state"])
+    assert [o.last_step for o in sorted(outcomes, key=lambda o: o.run)] == [run.steps for run in runs]
+    assert states == sum(run.steps + 1 for run in runs)  # steps 0 to the last of every run

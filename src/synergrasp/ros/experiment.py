@@ -1,19 +1,21 @@
-"""Paper 1's experiment over ROS 1: a master (ours on loopback, or the one ``ROS_MASTER_URI`` names), the four nodes of
-:mod:`synergrasp.ros.nodes` as processes, and the ten grasps run through the topics, each with and without the
-synergy-space correction, with the records of ``synergrasp experiment`` (:func:`run_ros_experiment`).
+"""Paper 1's experiment over ROS 1: a master (ours on loopback, or the one ``ROS_MASTER_URI`` names), the nodes of
+:mod:`synergrasp.ros.nodes` as processes (a planner, and an arm controller, a hand controller and a sim per robot),
+and the ten grasps run through the topics, each with and without the synergy-space correction, with the records of
+``synergrasp experiment`` (:func:`run_ros_experiment`).
 
-Per grasp: a ``GraspRequest`` to the planner, its ``GraspPlan``; per run: a ``Run`` message (the approach posture
-from the plan, as ``synergrasp experiment`` takes it), then the nodes go in lock step until the arm controller's
-``ArmOutcome``; success is judged from the object's pose and table contact at that last step, as the sim's state
-showed them to the arm (the object risen by the lift less the tolerance, off the table). Runs are
-:data:`RUN_SPACING` seconds apart in sim time; requests and runs are numbered from a base taken from the clock, so
-two experiments against the same running nodes do not mix. ``bag``: every topic
-recorded by ``rosbag record`` into a ROS 1 bag.
+Per grasp: a ``GraspRequest`` to the planner, its ``GraspPlan``; per run: a ``Run`` message to a free robot (the
+approach posture from the plan, as ``synergrasp experiment`` takes it), then that robot's nodes go in lock step
+until its arm controller's ``ArmOutcome``; success is judged from the object's pose and table contact at that last
+step, as the sim's state showed them to the arm (the object risen by the lift less the tolerance, off the table).
+Runs are :data:`RUN_SPACING` seconds apart in sim time; requests and runs are numbered from a base taken from the
+clock, so two experiments against the same running nodes do not mix. ``bag``: every topic recorded by
+``rosbag record`` into a ROS 1 bag.
 """
 
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -23,9 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
+from synergrasp._validation import check_int
 from synergrasp.progress import ProgressCallback
 from synergrasp.ros.messages import message_types
-from synergrasp.ros.nodes import NODES, TOPICS, Inbox, publisher, subscribe, prediction_of
+from synergrasp.ros.nodes import TOPICS, Inbox, prediction_of, publisher, subscribe, topic
 from synergrasp.ros.runtime import Master, import_rospy
 
 RUN_SPACING = 1000.0
@@ -34,6 +37,10 @@ RUN_TIMEOUT = 600.0
 """[s] the longest one run may take over the topics."""
 CONNECT_TIMEOUT = 60.0
 """[s] the longest the nodes may take to start and connect."""
+RECORDING_NICENESS = 5
+"""How far below the recorder the nodes run while a bag is recorded (``nice``)."""
+RECORDER_LAG = 1.0
+"""[s] given to ``rosbag record`` for the messages still on their way to it after the last outcome came here."""
 
 
 @dataclass(frozen=True)
@@ -48,14 +55,27 @@ class RosRunOutcome:
     steps: int
 
 
-def start_nodes(model: str | os.PathLike[str]) -> list[subprocess.Popen]:
-    """The four nodes, each ``python -m synergrasp ros NODE`` in a process of its own (the master's address from
-    this process's environment)."""
-    arguments = {"planner": ["--model", str(model)], "hand_controller": ["--model", str(model)],
-                 "arm_controller": [], "sim": []}
-    return [subprocess.Popen([sys.executable, "-m", "synergrasp", "ros", node, *arguments[node]],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
-            for node in NODES]
+def robot_namespaces(robots: int) -> list[str]:
+    """The namespaces of ``robots`` robots: the root one for a single robot, else ``robot1``, ``robot2``..."""
+    check_int("robots", robots, minimum=1)
+    return [""] if robots == 1 else [f"robot{k}" for k in range(1, robots + 1)]
+
+
+def start_nodes(model: str | os.PathLike[str], robots: int = 1, niceness: int = 0) -> list[subprocess.Popen]:
+    """The planner and, for each robot's namespace (:func:`robot_namespaces`), its arm controller, hand controller
+    and sim: each ``python -m synergrasp ros NODE`` in a process of its own (the master's address from this
+    process's environment), ``niceness`` below this process's priority."""
+    def node(name: str, namespace: str, *arguments: str) -> subprocess.Popen:
+        remap = [f"__ns:=/{namespace}"] if namespace else []
+        return subprocess.Popen([sys.executable, "-m", "synergrasp", "ros", name, *arguments, *remap],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
+                                preexec_fn=(lambda: os.nice(niceness)) if niceness else None)
+
+    processes = [node("planner", "", "--model", str(model))]
+    for namespace in robot_namespaces(robots):
+        processes += [node("arm_controller", namespace), node("hand_controller", namespace, "--model", str(model)),
+                      node("sim", namespace)]
+    return processes
 
 
 def stop_processes(processes: list[subprocess.Popen]) -> None:
@@ -71,6 +91,16 @@ def stop_processes(processes: list[subprocess.Popen]) -> None:
             process.wait()
 
 
+def stop_recorder(recorder: subprocess.Popen) -> None:
+    """Stop ``rosbag record`` as Ctrl-C does (it closes the bag), once the last messages have reached it."""
+    time.sleep(RECORDER_LAG)
+    recorder.send_signal(signal.SIGINT)
+    try:
+        recorder.wait(timeout=30)
+    except subprocess.TimeoutExpired:
+        stop_processes([recorder])
+
+
 def _wait_connected(publishers: list[tuple[object, int]], processes: list[subprocess.Popen]) -> None:
     """Wait until each publisher has its count of subscribers (a node that stops first is an error)."""
     deadline = time.monotonic() + CONNECT_TIMEOUT
@@ -84,63 +114,95 @@ def _wait_connected(publishers: list[tuple[object, int]], processes: list[subpro
         time.sleep(0.1)
 
 
+@dataclass(frozen=True)
+class _RunOrder:
+    """One run to send: its ``Run`` message's fields but the robot-independent numbering."""
+
+    request: int
+    spec: str
+    grasp: str
+    correction: bool
+    open_motors: list[float]
+    open_joints: list[float]
+
+
 def run_ros_experiment(model: str | os.PathLike[str], grasps: Sequence[tuple[str, str]] | None = None, *,
                        database_specs: Sequence[str] | None = None, bag: str | os.PathLike[str] | None = None,
-                       progress: ProgressCallback | None = None, start: bool = True):
+                       progress: ProgressCallback | None = None, start: bool = True, robots: int = 1):
     """Run ``grasps`` (default: paper 1's ten) through the ROS nodes; the records as
     :func:`synergrasp.experiment.run_experiment` gives them, and each run's :class:`RosRunOutcome` (with correction,
     then without, per grasp). ``start``: start the nodes (else they run already, on the master ``ROS_MASTER_URI``
-    names, facing the sim or a robot's drivers)."""
+    names, facing the sim or a robot's drivers). ``robots``: how many robots take runs at once, each the nodes of
+    one namespace (:func:`robot_namespaces`); each run is the same whichever robot takes it (the sim is reset for
+    every run), so the outcomes do not depend on the count."""
     rospy = import_rospy()
     from synergrasp.ensemble.files import read_mnn
     from synergrasp.experiment.paper1 import PAPER1_GRASPS, experiment_result, training_objects
     from synergrasp.experiment.reach import ReachOptions, reach_scene, reach_start, reach_success
 
     grasps = tuple(PAPER1_GRASPS if grasps is None else grasps)
+    namespaces = robot_namespaces(robots)
     networks = read_mnn(model)
     options = ReachOptions()
     types = message_types()
     with Master() as master:
-        processes = start_nodes(Path(model).absolute()) if start else []
+        # Recording, the nodes run below the recorder's priority: on a busy machine rosbag's subscriber queues
+        # (100 messages) would overflow while the lock-stepped nodes keep every core.
+        processes = start_nodes(Path(model).absolute(), robots, RECORDING_NICENESS if bag else 0) if start else []
         recorder = None
         try:
             rospy.init_node("synergrasp_experiment", disable_signals=True)
             inbox = Inbox()
-            subscribe(inbox, ("plan", "outcome"))
-            requests, runs = publisher("request", "GraspRequest"), publisher("run", "Run")
-            _wait_connected([(requests, 1), (runs, 3)], processes)
+            subscribe(inbox, ("plan",))
+            for namespace in namespaces:
+                subscribe(inbox, ("outcome",), namespace)
+            requests = publisher("request")
+            runs = {namespace: publisher("run", namespace) for namespace in namespaces}
+            _wait_connected([(requests, 1), *((runs[n], 3) for n in namespaces)], processes)
             if bag is not None:
-                recorder = subprocess.Popen(["rosbag", "record", "-O", str(bag), *TOPICS.values()],
+                topics = {topic(role, n) for role in TOPICS for n in namespaces}
+                recorder = subprocess.Popen(["rosbag", "record", "-O", str(bag), *sorted(topics)],
                                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                             start_new_session=True, env={**os.environ, "ROS_MASTER_URI": master.uri})
                 time.sleep(2.0)  # rosbag subscribes to the topics
-            outcomes: list[RosRunOutcome] = []
             base = (int(time.time()) % 2**21) << 10  # this experiment's numbers: 1024 of them, new every second
+            orders: list[_RunOrder] = []
             for index, (spec, grasp_type) in enumerate(grasps):
                 request = base + index
                 requests.publish(types["GraspRequest"](request=request, object=spec, grasp=grasp_type))
-                plan = inbox.take("plan", 0, request, timeout=RUN_TIMEOUT)
-                prediction = prediction_of(plan)
+                prediction = prediction_of(inbox.take("plan", 0, request, timeout=RUN_TIMEOUT))
                 open_motors = reach_start(networks, reach_scene(spec, options), prediction, options)
                 open_joints = networks.coupling.joints(open_motors)
-                for correction in (True, False):
-                    count = len(outcomes) + 1
-                    number = base + count
-                    inbox.start_run(number)
-                    runs.publish(types["Run"](run=number, request=request, object=spec, grasp=grasp_type,
-                                              correction=correction, open_motors=list(open_motors),
-                                              open_joints=list(open_joints), start_time=count * RUN_SPACING))
-                    outcome = inbox.take("outcome", number, 0, timeout=RUN_TIMEOUT)
-                    success, rise = reach_success(np.array(outcome.start_object_position),
-                                                  np.array(outcome.end_object_position),
-                                                  bool(outcome.object_on_table), options)
-                    outcomes.append(RosRunOutcome(outcome.palm_error_m, outcome.palm_error_rad,
-                                                  outcome.tracking_error_m, success, rise, int(outcome.last_step)))
-                    if progress is not None:
-                        progress(count, 2 * len(grasps))
+                orders += [_RunOrder(request, spec, grasp_type, correction, list(open_motors), list(open_joints))
+                           for correction in (True, False)]
+            results: dict[int, RosRunOutcome] = {}
+            pending, free, waiting = list(enumerate(orders, start=1)), list(namespaces), {}
+            while pending or waiting:
+                while pending and free:  # each free robot takes the next run
+                    count, order = pending.pop(0)
+                    namespace = free.pop(0)
+                    waiting[base + count] = namespace
+                    runs[namespace].publish(types["Run"](
+                        run=base + count, request=order.request, object=order.spec, grasp=order.grasp,
+                        correction=order.correction, open_motors=order.open_motors,
+                        open_joints=order.open_joints, start_time=count * RUN_SPACING))
+                outcome = inbox.next("outcome", timeout=RUN_TIMEOUT)
+                if outcome is None:
+                    raise RuntimeError("the experiment's ROS node was shut down")
+                if outcome.run not in waiting:
+                    continue  # another experiment's run on the same nodes
+                free.append(waiting.pop(outcome.run))
+                success, rise = reach_success(np.array(outcome.start_object_position),
+                                              np.array(outcome.end_object_position), bool(outcome.object_on_table),
+                                              options)
+                results[outcome.run] = RosRunOutcome(outcome.palm_error_m, outcome.palm_error_rad,
+                                                     outcome.tracking_error_m, success, rise, int(outcome.last_step))
+                if progress is not None:
+                    progress(len(results), len(orders))
+            outcomes = [results[base + count] for count in range(1, len(orders) + 1)]
         finally:
             if recorder is not None:
-                stop_processes([recorder])
+                stop_recorder(recorder)
             stop_processes(processes)
             if master.own:  # this process's node dies with our master (rospy keeps one node a process)
                 rospy.signal_shutdown("experiment over")

@@ -11,13 +11,15 @@ hand's commands answering step k have come, so the physics, the controllers and 
 as the machine allows. Facing a real robot's drivers, the controllers read the same topics (remapped) in real time.
 
 Each node keeps the messages of the run and step it waits for (:class:`Inbox`); topics and layouts are in
-``docs/ros.md``.
+``docs/ros.md``. The planner's topics are global; a robot's are relative, so the nodes of one robot started in a
+namespace (``__ns:=/robot1``, or roslaunch's ``ns``) talk among themselves: one planner serves several robots.
 """
 
 from __future__ import annotations
 
 import threading
 import time
+import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -29,18 +31,24 @@ from synergrasp.ros.runtime import import_rospy
 TOPICS = {
     "request": "/synergrasp/grasp_request",
     "plan": "/synergrasp/grasp_plan",
-    "run": "/synergrasp/run",
-    "state": "/synergrasp/state",
-    "arm_command": "/synergrasp/arm/command",
-    "hand_command": "/synergrasp/hand/command",
-    "outcome": "/synergrasp/arm/outcome",
-    "joint_states": "/joint_states",
-    "clock": "/clock",
+    "run": "synergrasp/run",
+    "state": "synergrasp/state",
+    "arm_command": "synergrasp/arm/command",
+    "hand_command": "synergrasp/hand/command",
+    "outcome": "synergrasp/arm/outcome",
+    "joint_states": "joint_states",
+    "clock": "clock",
 }
-"""The topics, by role (see ``docs/ros.md``)."""
-NODES = ("planner", "arm_controller", "hand_controller", "sim")
+"""The topics, by role (see ``docs/ros.md``): the planner's global, a robot's relative to its namespace."""
 WAIT = 120.0
 """[s] the longest a node waits for a message it needs before it gives up on the run."""
+
+
+def topic(role: str, robot: str = "") -> str:
+    """The name of topic ``role`` (a key of :data:`TOPICS`) for the robot in namespace ``robot`` ("": the node's
+    own), as a node outside that namespace names it."""
+    name = TOPICS[role]
+    return name if name.startswith("/") or not robot else f"/{robot.strip('/')}/{name}"
 
 
 class Inbox:
@@ -86,31 +94,44 @@ class Inbox:
                 self._ready.wait(min(left, 0.5))
             return self._messages[(role, run, step)] if keep else self._messages.pop((role, run, step))
 
-    def next(self, role: str) -> object | None:
-        """The earliest come message of ``role`` still here, whatever its numbers, or None at shutdown."""
+    def next(self, role: str, timeout: float | None = None) -> object | None:
+        """The earliest come message of ``role`` still here, whatever its numbers, or None at shutdown (waiting at
+        most ``timeout`` [s] if given, then TimeoutError)."""
         rospy = import_rospy()
+        deadline = None if timeout is None else time.monotonic() + timeout
         with self._ready:
             while not rospy.is_shutdown():
                 key = next((k for k in self._messages if k[0] == role), None)
                 if key is not None:
                     return self._messages.pop(key)
+                if deadline is not None and time.monotonic() > deadline:
+                    raise TimeoutError(f"no {role} message within {timeout:g} s")
                 self._ready.wait(0.5)
         return None
 
 
-def subscribe(inbox: Inbox, roles: tuple[str, ...]) -> None:
-    """Subscribe ``inbox`` to the topics of ``roles`` (keys of :data:`TOPICS`)."""
+KINDS = {"request": "GraspRequest", "plan": "GraspPlan", "run": "Run", "state": "ReachState",
+         "arm_command": "ArmCommand", "hand_command": "HandCommand", "outcome": "ArmOutcome"}
+"""The message type of each of our topics (by role)."""
+
+
+def subscribe(inbox: Inbox, roles: tuple[str, ...], robot: str = "") -> None:
+    """Subscribe ``inbox`` to the topics of ``roles`` (keys of :data:`KINDS`) of the robot in namespace ``robot``."""
     rospy, types = import_rospy(), message_types()
-    kinds = {"request": "GraspRequest", "plan": "GraspPlan", "run": "Run", "state": "ReachState",
-             "arm_command": "ArmCommand", "hand_command": "HandCommand", "outcome": "ArmOutcome"}
     for role in roles:
-        rospy.Subscriber(TOPICS[role], types[kinds[role]], inbox.callback(role), queue_size=1000, tcp_nodelay=True)
+        rospy.Subscriber(topic(role, robot), types[KINDS[role]], inbox.callback(role), queue_size=1000,
+                         tcp_nodelay=True)
 
 
-def publisher(role: str, kind: str):
-    """A publisher of our messages, latched: a node that subscribes late (at start-up) still gets the last one."""
+def publisher(role: str, robot: str = ""):
+    """A publisher of topic ``role`` of the robot in namespace ``robot``, latched (a node that subscribes late, at
+    start-up, still gets the last message) and synchronous (the message is on its sockets when ``publish``
+    returns: no queue thread in the lock step's path)."""
     rospy = import_rospy()
-    return rospy.Publisher(TOPICS[role], message_types()[kind], queue_size=1000, tcp_nodelay=True, latch=True)
+    with warnings.catch_warnings():  # rospy asks for a queue_size, which would put a thread in the path
+        warnings.simplefilter("ignore", SyntaxWarning)
+        return rospy.Publisher(topic(role, robot), message_types()[KINDS[role]], queue_size=None, tcp_nodelay=True,
+                               latch=True)
 
 
 def prediction_of(plan) -> object:
@@ -154,7 +175,7 @@ def run_planner(model: str | Path) -> None:
     networks = read_mnn(model)
     rospy.init_node("synergrasp_planner", disable_signals=True)
     inbox = Inbox()
-    plans = publisher("plan", "GraspPlan")
+    plans = publisher("plan")
     subscribe(inbox, ("request",))
     Plan = message_types()["GraspPlan"]
     while (request := inbox.next("request")) is not None:
@@ -208,7 +229,7 @@ def run_arm_controller() -> None:
     options = ReachOptions()
     scenes, inbox, readout = _Scenes(options), Inbox(), _StateReadout()
     subscribe(inbox, ("run", "plan", "state"))
-    commands, outcomes = publisher("arm_command", "ArmCommand"), publisher("outcome", "ArmOutcome")
+    commands, outcomes = publisher("arm_command"), publisher("outcome")
     Command, Outcome = message_types()["ArmCommand"], message_types()["ArmOutcome"]
     for run, scene in _runs(inbox, scenes):
         prediction = prediction_of(inbox.take("plan", 0, run.request, keep=True))
@@ -249,7 +270,7 @@ def run_hand_controller(model: str | Path) -> None:
     options = ReachOptions()
     scenes, inbox = _Scenes(options), Inbox()
     subscribe(inbox, ("run", "plan", "state", "arm_command", "outcome"))
-    commands = publisher("hand_command", "HandCommand")
+    commands = publisher("hand_command")
     Command = message_types()["HandCommand"]
     for run, scene in _runs(inbox, scenes):
         prediction = prediction_of(inbox.take("plan", 0, run.request, keep=True))
@@ -283,7 +304,7 @@ def run_sim() -> None:
     options = ReachOptions()
     scenes, inbox = _Scenes(options), Inbox()
     subscribe(inbox, ("run", "arm_command", "hand_command", "outcome"))
-    states = publisher("state", "ReachState")
+    states = publisher("state")
     joint_states = rospy.Publisher(TOPICS["joint_states"], JointState, queue_size=100, tcp_nodelay=True)
     clock = rospy.Publisher(TOPICS["clock"], Clock, queue_size=100, tcp_nodelay=True)
     State = message_types()["ReachState"]

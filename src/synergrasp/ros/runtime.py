@@ -15,6 +15,7 @@ import socket
 import subprocess
 import sys
 import time
+import uuid
 from types import ModuleType
 
 from synergrasp.errors import DependencyError
@@ -97,6 +98,10 @@ class Master:
                 self.stop()
                 raise DependencyError(f"the ROS master on {self.uri} did not start")
             time.sleep(0.05)
+        import rosgraph
+
+        # roscore's run id, which roslaunch and the log folders go by (``rosmaster --core`` leaves it unset)
+        rosgraph.Master("/synergrasp_master", master_uri=self.uri).setParam("/run_id", str(uuid.uuid1()))
         os.environ["ROS_MASTER_URI"], os.environ["ROS_IP"] = self.uri, "127.0.0.1"
 
     def stop(self) -> None:
