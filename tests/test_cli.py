@@ -160,6 +160,11 @@ def test_command_defaults_are_the_library_defaults():
     assert demonstrate.subjects == inspect.signature(synthesize_demonstrations).parameters["n_subjects"].default
     train = parser.parse_args(["mnn", "train", "robot_grasps.h5", "--out", "mnn.h5"])
     assert train.nets == inspect.signature(train_grasp_networks).parameters["n_networks"].default
+    from synergrasp.pipeline.dataset import DatasetSettings
+
+    dataset, library = parser.parse_args(["dataset", "sphere:diameter=0.05", "--out", "d"]), DatasetSettings("h")
+    assert (tuple(dataset.stages.split(",")), dataset.trials, dataset.positions, dataset.seed, dataset.restarts) == (
+        library.stages, library.trials, library.positions, library.seed, library.restarts)
 
 
 def test_robots_describes_one_hand_as_the_tool_sees_it(tmp_path, capsys):

@@ -201,3 +201,29 @@ def test_grid_signed_distance_of_a_point_does_not_depend_on_the_rest_of_the_batc
     np.testing.assert_array_equal(grid.signed_distance(np.concatenate([inside, far]))[:2], alone)
     sd, gradient = grid.signed_distance_and_gradient(np.concatenate([inside, far]))
     np.testing.assert_array_equal(gradient[:2], grid.signed_distance_and_gradient(inside)[1])
+
+
+def test_a_run_resumed_from_the_chunks_an_interrupted_one_kept_gives_the_uninterrupted_rows(monkeypatch):
+    """Rows of chunks 0 and 2 of 3 given as ``resume``: only chunk 1 is solved again, and the result equals the
+    run that was never interrupted, trial by trial; rows of another seed are refused."""
+    import pytest
+
+    from synergrasp.errors import InvalidParameterError
+    from synergrasp.generate import engine
+
+    monkeypatch.setattr(engine, "CHUNK_SIZE", 4)
+    settings = dict(positions=1, orientations=10, workers=1, iterations=5, restarts=1)
+    whole = generate_grasps(HAND, BALL, **settings)
+    np.testing.assert_array_equal(whole.extra["trial"], np.arange(10))
+    kept = whole.select(np.r_[8:10, 0:4])  # as a checkpoint holds them: chunks in completion order
+    solved = []
+    original = engine._solve_chunk
+    monkeypatch.setattr(engine, "_solve_chunk",
+                        lambda state, index: solved.append(index.tolist()) or original(state, index))
+    resumed = generate_grasps(HAND, BALL, **settings, resume=kept)
+    assert solved == [[4, 5, 6, 7]]
+    for column in ("position", "rotation", "joints", "feasible", "epsilon", "init_position", "iterations"):
+        np.testing.assert_array_equal(getattr(resumed, column), getattr(whole, column), err_msg=column)
+    np.testing.assert_array_equal(resumed.extra["trial"], np.arange(10))
+    with pytest.raises(InvalidParameterError, match="seed"):
+        generate_grasps(HAND, BALL, **settings, seed=1, resume=kept)

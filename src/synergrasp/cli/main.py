@@ -34,6 +34,7 @@ COMMAND_MODULES = (
     "synthesize",
     "evaluate",
     "validate",
+    "dataset",
     "exchange",
     "inspect",
     "demonstrate",

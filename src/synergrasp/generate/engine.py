@@ -8,7 +8,9 @@ batched over its trials, the search of :mod:`synergrasp.generate.search`: the op
 fail are re-tried ``restarts`` times from starts rolled about the approach line, the better attempt kept; those still
 failing get a short Levenberg-Marquardt polish (:mod:`synergrasp.generate.solver`), kept where it passes more of the
 checks. A chunk's rows go to the ``checkpoint`` callback as soon as it finishes. On Ctrl-C the pending chunks are
-cancelled and the rows of the finished ones are returned (``attrs["interrupted"] = True``).
+cancelled and the rows of the finished ones are returned (``attrs["interrupted"] = True``). Every row carries its
+trial's number (the extra column ``trial``), so a run given the rows an interrupted one kept (``resume``) solves only
+the chunks those rows do not cover.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from collections.abc import Callable
 import numpy as np
 
 from synergrasp._validation import check_int, check_workers
+from synergrasp.errors import InvalidParameterError
 from synergrasp.generate.closing import approach, open_hand_approach, close
 from synergrasp.generate.problem import GraspProblem, Weights
 from synergrasp.generate.sdf_grid import GridSignedDistance
@@ -32,6 +35,11 @@ from synergrasp.robots.model import RobotModel, load_robot
 from synergrasp.sim.dexgraspbench import benchmark_postures
 from synergrasp.spatial import matrix_exp
 
+TRIAL_COLUMN = "trial"
+"""The extra column holding each row's trial number (position-major, from 0)."""
+_CHUNK_COLUMNS = ("position", "rotation", "joints", "feasible", "epsilon", "volume", "penetration", "contacts",
+                  "init_position", "init_rotation", "iterations", TRIAL_COLUMN)
+"""The columns of a solved chunk (:func:`_solve_chunk`)."""
 CHUNK_SIZE = 160
 """Trials per work unit: large enough to vectorize well, small enough for a responsive progress bar."""
 DEFAULT_RESTARTS = 7
@@ -95,13 +103,35 @@ def _solve_chunk(state: tuple[GraspProblem, SignedDistanceObject, Trials, int, i
         "init_position": best.extra["init_position"],
         "init_rotation": best.extra["init_rotation"],
         "iterations": ran,
+        TRIAL_COLUMN: index,
     }
 
 
 def _rows(hand: RobotModel, hand_name: str, object_name: str, columns: dict[str, np.ndarray], attrs: dict) -> GraspSet:
     """The rows of a grasp file, with the pregrasp and squeeze postures the benchmark protocol runs."""
+    columns = dict(columns)
+    trial = columns.pop(TRIAL_COLUMN)
     return benchmark_postures(hand, GraspSet(hand=hand_name, object=object_name, joint_names=hand.joint_names,
-                                             attrs=attrs, **columns))
+                                             attrs=attrs, extra={TRIAL_COLUMN: trial}, **columns))
+
+
+def _resumed_chunks(resume: GraspSet | None, chunks: list[np.ndarray], settings: dict
+                    ) -> tuple[set[int], GraspSet | None]:
+    """Which of ``chunks`` (their trial numbers) the rows ``resume`` cover whole, and those rows; ``resume`` must
+    come from a run of the same ``settings`` (file attributes) and carry the ``trial`` column."""
+    if resume is None or len(resume) == 0:
+        return set(), None
+    if TRIAL_COLUMN not in resume.extra:
+        raise InvalidParameterError("The 'resume' rows must carry the 'trial' column of the run that made them.")
+    differing = [name for name, value in settings.items()
+                 if name not in resume.attrs or not np.array_equal(np.asarray(resume.attrs[name]), np.asarray(value))]
+    if differing:
+        raise InvalidParameterError(f"The 'resume' rows come from a run with other settings ({', '.join(differing)}).")
+    trial = np.asarray(resume.extra[TRIAL_COLUMN])
+    covered = {k for k, trials in enumerate(chunks) if np.isin(trials, trial).all()}
+    if not covered:
+        return set(), None
+    return covered, resume.select(np.flatnonzero(np.isin(trial, np.concatenate([chunks[k] for k in covered]))))
 
 
 def generate_grasps(
@@ -120,6 +150,7 @@ def generate_grasps(
     checkpoint: Callable[[GraspSet], None] | None = None,
     hand_name: str | None = None,
     object_name: str | None = None,
+    resume: GraspSet | None = None,
 ) -> GraspSet:
     """Generate a grasp dataset: ``positions x orientations`` optimization trials, each checked exactly.
 
@@ -137,6 +168,8 @@ def generate_grasps(
         progress: called as ``progress(trials_done, trials_total)`` after every chunk.
         checkpoint: called with the rows (:class:`GraspSet`) of every finished chunk, in completion order.
         hand_name, object_name: names for the file attributes (default: as given / the object's type).
+        resume: the rows an interrupted run of the same settings kept (read back from its file): the chunks they
+            cover whole are not solved again, and they are part of the result (not given to ``checkpoint``).
 
     Returns:
         :class:`GraspSet` with one row per finished trial in trial order (position-major), every row (feasible or
@@ -169,9 +202,12 @@ def generate_grasps(
         "restarts": restarts,
         "generator": "synergrasp.generate (approach, close, batched Levenberg-Marquardt polish)",
     }
-    chunks = [(np.arange(s, min(s + CHUNK_SIZE, total)),) for s in range(0, total, CHUNK_SIZE)]
+    chunks = [np.arange(s, min(s + CHUNK_SIZE, total)) for s in range(0, total, CHUNK_SIZE)]
+    covered, resumed = _resumed_chunks(resume, chunks, attrs)
     finished: list[tuple[np.ndarray, dict[str, np.ndarray]]] = []
-    done = 0
+    if resumed is not None:
+        finished.append((np.sort(resumed.extra[TRIAL_COLUMN]), _columns(resumed)))
+    done = 0 if resumed is None else len(resumed)
     interrupted = False
 
     def collect(_: int, result: tuple[np.ndarray, dict[str, np.ndarray]]) -> None:
@@ -184,7 +220,8 @@ def generate_grasps(
             progress(done, total)
 
     try:
-        run_tasks(_solve_chunk, chunks, workers=workers, setup_args=(problem, target, trials, iterations, restarts),
+        todo = [(trials_of,) for k, trials_of in enumerate(chunks) if k not in covered]
+        run_tasks(_solve_chunk, todo, workers=workers, setup_args=(problem, target, trials, iterations, restarts),
                   on_result=collect)
     except KeyboardInterrupt:
         interrupted = True
@@ -193,9 +230,15 @@ def generate_grasps(
     if not finished:
         empty = {key: value[:0] for key, value in _solve_chunk_empty(model).items()}
         return _rows(model, hand_label, object_label, empty, attrs)
-    finished.sort(key=lambda item: int(item[0][0]))
     columns = {key: np.concatenate([c[key] for _, c in finished]) for key in finished[0][1]}
-    return _rows(model, hand_label, object_label, columns, attrs)
+    order = np.argsort(columns[TRIAL_COLUMN], kind="stable")
+    return _rows(model, hand_label, object_label, {key: value[order] for key, value in columns.items()}, attrs)
+
+
+def _columns(rows: GraspSet) -> dict[str, np.ndarray]:
+    """The columns :func:`_solve_chunk` gives, of grasp file rows (sorted by trial)."""
+    rows = rows.select(np.argsort(rows.extra[TRIAL_COLUMN], kind="stable"))
+    return {key: rows.extra[key] if key == TRIAL_COLUMN else getattr(rows, key) for key in _CHUNK_COLUMNS}
 
 
 def _solve_chunk_empty(hand: RobotModel) -> dict[str, np.ndarray]:
@@ -211,4 +254,6 @@ def _solve_chunk_empty(hand: RobotModel) -> dict[str, np.ndarray]:
         "init_position": np.zeros((0, 3)),
         "init_rotation": np.zeros((0, 3, 3)),
         "iterations": np.zeros(0, dtype=np.int64),
+        TRIAL_COLUMN: np.zeros(0, dtype=np.int64),
     }
+

@@ -1,0 +1,178 @@
+"""Datasets over many objects: listing objects, the index, shards that re-runs keep, failures recorded, a run
+interrupted and resumed, parallel equal to serial."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from synergrasp.cli import main
+from synergrasp.errors import InvalidParameterError
+from synergrasp.io import read_grasps
+from synergrasp.io.dataset_index import index_path, read_index
+from synergrasp.objects.collection import ObjectEntry, collect_objects
+from synergrasp.pipeline.dataset import DatasetSettings, build_dataset, shard_path
+
+CUBE = """v -0.03 -0.03 -0.03
+v 0.03 -0.03 -0.03
+v 0.03 0.03 -0.03
+v -0.03 0.03 -0.03
+v -0.03 -0.03 0.03
+v 0.03 -0.03 0.03
+v 0.03 0.03 0.03
+v -0.03 0.03 0.03
+f 1 3 2
+f 1 4 3
+f 5 6 7
+f 5 7 8
+f 1 2 6
+f 1 6 5
+f 2 3 7
+f 2 7 6
+f 3 4 8
+f 3 8 7
+f 4 1 5
+f 4 5 8
+"""
+BROKEN = "v 0 0 0\nv 1 0 0\nf 1 2 3\n"  # a face on a vertex that is not there
+
+
+def test_objects_are_collected_from_names_files_globs_folders_and_manifests(tmp_path):
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    for name in ("b.obj", "a.stl", "notes.txt"):
+        (meshes / name).write_text(CUBE if name != "notes.txt" else "not an object")
+    bench = meshes / "c_object"  # a DexGraspBench object folder is one object
+    (bench / "mesh").mkdir(parents=True)
+    (bench / "mesh" / "simplified.obj").write_text(CUBE)
+    assert [e.spec for e in collect_objects([str(meshes)])] == [str(meshes / n) for n in ("a.stl", "b.obj",
+                                                                                          "c_object")]
+    assert [e.spec for e in collect_objects([str(meshes / "*.obj"), "sphere:diameter=0.05"])] == [
+        str(meshes / "b.obj"), "sphere:diameter=0.05"]
+    assert collect_objects([f"{meshes / 'b.obj'}?scale=0.5"]) == [ObjectEntry(f"{meshes / 'b.obj'}?scale=0.5")]
+    (tmp_path / "objects.toml").write_text('[[object]]\nobject = "meshes/b.obj"\nscale = 2\ncount = 40\n\n'
+                                           '[[object]]\nobject = "cylinder:diameter=0.05,height=0.2"\n')
+    assert collect_objects([str(tmp_path / "objects.toml")]) == [
+        ObjectEntry(f"{meshes / 'b.obj'}?scale=2", 40), ObjectEntry("cylinder:diameter=0.05,height=0.2")]
+    (tmp_path / "objects.csv").write_text("object,count\nmeshes/a.stl,12\nbarrett_test_box,\n")
+    assert collect_objects([str(tmp_path / "objects.csv")]) == [ObjectEntry(str(meshes / "a.stl"), 12),
+                                                                 ObjectEntry("barrett_test_box")]
+    keys = {e.key for e in collect_objects([str(meshes), "sphere:diameter=0.05", "sphere:diameter=0.06"])}
+    assert len(keys) == 5 and all("/" not in key and ":" not in key for key in keys)
+
+
+@pytest.mark.parametrize("arguments, message", [
+    ([], "no objects"),
+    (["{tmp}/missing.obj"], "does not exist"),
+    (["{tmp}/*.ply"], "no object file"),
+    (["sphere:diameter=0.05", "sphere:diameter=0.05"], "listed twice"),
+    (["{tmp}/bad_count.csv"], "count must be a whole number"),
+    (["{tmp}/bad_field.toml"], "unknown field 'mass'"),
+    (["{tmp}/no_object.toml"], r"\[\[object\]\] tables"),
+    (["{tmp}/scaled_spec.csv"], "scale applies to an object file"),
+])
+def test_a_bad_object_list_is_refused_in_one_line(tmp_path, arguments, message):
+    (tmp_path / "bad_count.csv").write_text("object,count\nsphere:diameter=0.05,many\n")
+    (tmp_path / "bad_field.toml").write_text('[[object]]\nobject = "sphere:diameter=0.05"\nmass = 1\n')
+    (tmp_path / "no_object.toml").write_text('objects = ["sphere:diameter=0.05"]\n')
+    (tmp_path / "scaled_spec.csv").write_text("object,scale\nsphere:diameter=0.05,2\n")
+    with pytest.raises(InvalidParameterError, match=message):
+        collect_objects([a.format(tmp=tmp_path) for a in arguments])
+
+
+SPHERE, CYLINDER = ObjectEntry("sphere:diameter=0.07"), ObjectEntry("cylinder:diameter=0.05,height=0.2", 3)
+
+
+def test_a_dataset_writes_a_shard_per_object_and_stage_and_an_index_that_re_runs_keep(tmp_path):
+    """Two objects generated and validated, a broken mesh recorded as failed; the shards agree with the index;
+    a re-run keeps every finished shard untouched and tries the failed object again."""
+    broken = tmp_path / "broken.obj"
+    broken.write_text(BROKEN)
+    entries = [SPHERE, CYLINDER, ObjectEntry(str(broken))]
+    settings = DatasetSettings(hand="barrett", trials=4, positions=2, restarts=1)
+    result = build_dataset(entries, tmp_path / "ds", settings, workers=1)
+    assert (result.ran, result.kept, result.failed, result.interrupted) == (5, 0, 1, False)
+    index = read_index(index_path(tmp_path / "ds"))
+    assert index == result.index and index.hand == "barrett"
+    assert [(r.key, r.stage, r.status) for r in index.rows] == [
+        (SPHERE.key, "generate", "done"), (SPHERE.key, "validate", "done"), (CYLINDER.key, "generate", "done"),
+        (CYLINDER.key, "validate", "done"), (entries[2].key, "generate", "failed"),
+        (entries[2].key, "validate", "pending")]
+    assert index.row(entries[2].key, "generate").error.startswith("MeshError: ")
+    for entry, trials in ((SPHERE, 4), (CYLINDER, 4)):  # the cylinder's 3 trials: 2 positions x 2 orientations
+        generated = read_grasps(shard_path(tmp_path / "ds", entry, "generate"))
+        validated = read_grasps(shard_path(tmp_path / "ds", entry, "validate"))
+        row, checked = index.row(entry.key, "generate"), index.row(entry.key, "validate")
+        assert generated.object == entry.spec and len(generated) == row.grasps == trials
+        np.testing.assert_array_equal(generated.extra["trial"], np.arange(trials))
+        assert row.feasible == int(generated.feasible.sum()) == len(validated) == checked.grasps
+        np.testing.assert_array_equal(validated.position, generated.position[generated.feasible])
+        assert checked.held == int(validated.success.sum())
+        assert row.file == f"objects/{entry.key}/generate.h5"
+    stamps = {p: p.stat().st_mtime_ns for p in (tmp_path / "ds" / "objects").rglob("*.h5")}
+    again = build_dataset(entries, tmp_path / "ds", settings, workers=1)
+    assert (again.ran, again.kept, again.failed) == (1, 4, 1)
+    assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
+    more = build_dataset(entries[:1], tmp_path / "ds", DatasetSettings(hand="barrett", trials=6, positions=2,
+                                                                       restarts=1, stages=("generate",)), workers=1)
+    assert (more.ran, more.kept) == (1, 0) and len(read_grasps(shard_path(tmp_path / "ds", SPHERE, "generate"))) == 6
+    with pytest.raises(InvalidParameterError, match="a dataset of hand 'barrett'"):
+        build_dataset(entries[:1], tmp_path / "ds", DatasetSettings(hand="schunk_svh", trials=2), workers=1)
+
+
+def test_an_interrupted_dataset_resumes_from_its_finished_chunks_and_equals_one_never_interrupted(tmp_path,
+                                                                                                  monkeypatch):
+    """Ctrl-C in the second chunk of the first object: the index says partial, its shard keeps chunk 1; the next
+    run solves only what is missing, and every shard equals that of a run in two worker processes."""
+    from synergrasp.generate import engine
+
+    monkeypatch.setattr(engine, "CHUNK_SIZE", 2)
+    settings = DatasetSettings(hand="barrett", trials=4, positions=2, restarts=1, stages=("generate",))
+    calls, interrupt_at = [], [2]
+    original = engine._solve_chunk
+
+    def interrupt_the_second(state, index):
+        calls.append(index.tolist())
+        if len(calls) in interrupt_at:
+            interrupt_at.clear()
+            raise KeyboardInterrupt
+        return original(state, index)
+
+    monkeypatch.setattr(engine, "_solve_chunk", interrupt_the_second)
+    stopped = build_dataset([SPHERE, CYLINDER], tmp_path / "ds", settings, workers=1)
+    assert stopped.interrupted
+    assert [(r.key, r.status, r.grasps) for r in read_index(index_path(tmp_path / "ds")).rows] == [
+        (SPHERE.key, "partial", 2), (CYLINDER.key, "pending", 0)]
+    assert not read_grasps(shard_path(tmp_path / "ds", SPHERE, "generate")).attrs["complete"]
+    calls.clear()
+    resumed = build_dataset([SPHERE, CYLINDER], tmp_path / "ds", settings, workers=1)
+    assert not resumed.interrupted and calls == [[2, 3], [0, 1], [2, 3]]  # the sphere's second chunk, the cylinder
+    monkeypatch.setattr(engine, "_solve_chunk", original)
+    build_dataset([SPHERE, CYLINDER], tmp_path / "parallel", settings, workers=2)
+    for entry in (SPHERE, CYLINDER):
+        ours = read_grasps(shard_path(tmp_path / "ds", entry, "generate"))
+        theirs = read_grasps(shard_path(tmp_path / "parallel", entry, "generate"))
+        assert ours.attrs["complete"] and theirs.attrs["complete"]
+        for column, value in theirs.columns().items():
+            np.testing.assert_array_equal(ours.columns()[column], value, err_msg=column)
+
+
+def test_the_command_builds_shows_and_refuses_in_one_line(tmp_path, capsys):
+    out = tmp_path / "ds"
+    assert main(["dataset", "sphere:diameter=0.07", "--out", str(out), "--trials", "2", "--positions", "1",
+                 "--restarts", "0", "--stages", "generate", "--workers", "1", "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert f"{out}: 1 objects of barrett; stages 1 done" in printed
+    assert main(["dataset", "--status", str(out), "--json"]) == 0
+    import json
+
+    status = json.loads(capsys.readouterr().out)
+    assert status["statuses"] == {"done": 1} and status["stages"]["generate"]["grasps"] == 2
+    for arguments, message in ((["sphere:diameter=0.07"], "--out DIR is required"),
+                               (["--out", str(out)], "give the OBJECTS"),
+                               (["sphere:diameter=0.07", "--out", str(out), "--stages", "validate"], "leading part"),
+                               (["--status", str(tmp_path)], "no dataset index"),
+                               (["sphere:diameter=0.07", "--out", str(out), "--hand", "nohand"], "nohand")):
+        assert main(["dataset", *arguments]) == 2
+        error = capsys.readouterr().err.strip()
+        assert error.startswith("synergrasp dataset: error:") and message in error and "\n" not in error
