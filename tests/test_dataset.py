@@ -172,7 +172,77 @@ def test_the_command_builds_shows_and_refuses_in_one_line(tmp_path, capsys):
                                (["--out", str(out)], "give the OBJECTS"),
                                (["sphere:diameter=0.07", "--out", str(out), "--stages", "validate"], "leading part"),
                                (["--status", str(tmp_path)], "no dataset index"),
-                               (["sphere:diameter=0.07", "--out", str(out), "--hand", "nohand"], "nohand")):
+                               (["sphere:diameter=0.07", "--out", str(out), "--hand", "nohand"], "nohand"),
+                               (["sphere:diameter=0.07", "--out", str(tmp_path / "new"), "--ray", "127.0.0.1:9"],
+                                "no Ray cluster at '127.0.0.1:9'")):
         assert main(["dataset", *arguments]) == 2
         error = capsys.readouterr().err.strip()
         assert error.startswith("synergrasp dataset: error:") and message in error and "\n" not in error
+    assert not (tmp_path / "new").exists()
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return int(probe.getsockname()[1])
+
+
+@pytest.mark.slow
+def test_a_dataset_on_a_local_ray_cluster_survives_a_killed_worker_and_equals_the_local_one(tmp_path):
+    """A real Ray cluster (``ray start --head`` on loopback, 2 CPUs): when the first object is done, a worker busy
+    with another is killed; Ray runs its task again, the dataset completes, and its index and shards are those of
+    the same objects run in this process, every object's shard once."""
+    ray = pytest.importorskip("ray")
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    executable = Path(sys.executable).parent / "ray"
+    port = _free_port()
+    head = subprocess.Popen([str(executable), "start", "--head", "--block", "--node-ip-address", "127.0.0.1",
+                             "--port", str(port), "--num-cpus", "2", "--include-dashboard", "false",
+                             "--disable-usage-stats"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    entries = [SPHERE, CYLINDER, ObjectEntry("box:length=0.05,width=0.04,height=0.12"),
+               ObjectEntry("sphere:diameter=0.05")]
+    settings = DatasetSettings(hand="barrett", trials=6, positions=2, restarts=1, stages=("generate",))
+    killed: list[int] = []
+
+    def kill_a_busy_worker(done: int, total: int) -> None:
+        if killed:
+            return
+        busy = subprocess.run(["pgrep", "-f", "ray::synergrasp_task"], capture_output=True, text=True).stdout.split()
+        if busy:
+            os.kill(int(busy[0]), signal.SIGKILL)
+            killed.append(int(busy[0]))
+
+    try:
+        deadline = time.monotonic() + 120
+        while True:  # the head answers
+            try:
+                ray.init(address=f"127.0.0.1:{port}", ignore_reinit_error=True)
+                ray.shutdown()
+                break
+            except ConnectionError:
+                assert time.monotonic() < deadline and head.poll() is None, "the Ray head did not start"
+                time.sleep(1.0)
+        on_ray = build_dataset(entries, tmp_path / "ray", settings, ray=f"127.0.0.1:{port}",
+                               progress=kill_a_busy_worker)
+    finally:
+        head.send_signal(signal.SIGTERM)
+        head.wait(timeout=60)
+    assert killed and not on_ray.interrupted and (on_ray.ran, on_ray.failed) == (4, 0)
+    here = build_dataset(entries, tmp_path / "here", settings, workers=1)
+    assert [(r.key, r.status, r.grasps, r.feasible, r.settings) for r in on_ray.index.rows] == [
+        (r.key, r.status, r.grasps, r.feasible, r.settings) for r in here.index.rows]
+    assert sorted(p.relative_to(tmp_path / "ray") for p in (tmp_path / "ray").rglob("*") if p.is_file()) == sorted(
+        p.relative_to(tmp_path / "here") for p in (tmp_path / "here").rglob("*") if p.is_file())
+    for entry in entries:
+        ours = read_grasps(shard_path(tmp_path / "ray", entry, "generate")).columns()
+        for column, value in read_grasps(shard_path(tmp_path / "here", entry, "generate")).columns().items():
+            np.testing.assert_array_equal(ours[column], value, err_msg=column)

@@ -15,6 +15,10 @@
   inputs and the state only; then the output does not depend on the number of workers (tests compare the two).
 - ``progress(done, total)`` after each task finishes, ``on_result(index, result)`` too (checkpoints); on an
   exception or Ctrl-C in the parent the pending tasks are cancelled and it propagates.
+
+:func:`run_ray_tasks` runs the same tasks on a Ray cluster (``pip install 'synergrasp[ray]'``) through Ray's task
+API: one CPU a task, the state set up once per worker process and call as here, a task whose worker dies retried
+(:data:`RAY_RETRIES` times), the results in task order.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ import os
 import pickle
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
 from typing import Any
 
 from synergrasp._validation import check_workers
@@ -100,4 +105,100 @@ def run_tasks(function: Callable[..., Any], tasks: Sequence[tuple], *, workers: 
     except BaseException:
         close_workers()
         raise
+    return results
+
+
+RAY_CONNECT_TIMEOUT = 5.0
+"""[s] the longest a Ray head's address may take to accept a connection."""
+RAY_RETRIES = 3
+"""How many times Ray runs a task again whose worker process died (a killed or lost node)."""
+_RAY_TASK: dict[str, Any] = {}  # the remote function, made once Ray is imported
+
+
+def _ray_task(ray: Any) -> Any:
+    if "task" not in _RAY_TASK:
+        @ray.remote(num_cpus=1, max_retries=RAY_RETRIES, retry_exceptions=False)
+        def synergrasp_task(call: str, shared: bytes, function: Callable[..., Any], task: tuple) -> Any:
+            return _run_in_worker(call, shared, function, task)
+
+        _RAY_TASK["task"] = synergrasp_task
+    return _RAY_TASK["task"]
+
+
+def ray_address(address: str) -> str:
+    """``address`` (``auto``: ``RAY_ADDRESS``, else the cluster this machine started last) as ``HOST:PORT``, once a
+    connection to it is accepted: ``ray.init`` would wait minutes for a head that is not there.
+
+    Raises:
+        InvalidParameterError: not an address, or nothing listens there.
+    """
+    import socket
+
+    from synergrasp.errors import InvalidParameterError
+
+    given = address
+    if address == "auto":
+        current = Path(os.environ.get("RAY_TMPDIR", "/tmp")) / "ray" / "ray_current_cluster"
+        address = os.environ.get("RAY_ADDRESS") or (current.read_text().strip() if current.is_file() else "")
+        if not address:
+            raise InvalidParameterError("no Ray cluster runs on this machine (ray start --head) and RAY_ADDRESS is "
+                                        "not set")
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not host or not port.isdigit():
+        raise InvalidParameterError(f"a Ray address is 'auto' or HOST:PORT. Got {given!r}.")
+    try:
+        socket.create_connection((host, int(port)), timeout=RAY_CONNECT_TIMEOUT).close()
+    except OSError as error:
+        raise InvalidParameterError(f"no Ray cluster at {address!r} ({error.strerror or error})") from None
+    return f"{host}:{port}"
+
+
+def run_ray_tasks(function: Callable[..., Any], tasks: Sequence[tuple], *, address: str,
+                  setup: Callable[..., Any] | None = None, setup_args: tuple = (),
+                  progress: Callable[[int, int], None] | None = None,
+                  on_result: Callable[[int, Any], None] | None = None) -> list[Any]:
+    """:func:`run_tasks` on the Ray cluster at ``address`` (``auto``: the one this machine runs, or
+    ``RAY_ADDRESS``'s; ``HOST:PORT`` of a head node); this process connects as its driver and disconnects after.
+
+    Raises:
+        DependencyError: Ray is not installed. InvalidParameterError: no cluster answers at ``address``.
+    """
+    import logging
+    import uuid
+
+    from synergrasp.errors import DependencyError, InvalidParameterError
+
+    try:
+        import ray
+    except ImportError:
+        raise DependencyError("Ray is not installed: pip install 'synergrasp[ray]'") from None
+    address = ray_address(address)
+    try:
+        ray.init(address=address, logging_level=logging.WARNING, log_to_driver=False, ignore_reinit_error=True)
+    except (ConnectionError, ValueError) as error:
+        raise InvalidParameterError(f"no Ray cluster at {address!r}: {' '.join(str(error).split())}") from None
+    total = len(tasks)
+    results: list[Any] = [None] * total
+    pending: dict[Any, int] = {}
+    try:
+        call, shared = str(uuid.uuid4()), ray.put(pickle.dumps((setup, setup_args)))  # a call id unique in the cluster
+        remote = _ray_task(ray)
+        pending.update({remote.remote(call, shared, function, tuple(task)): index
+                        for index, task in enumerate(tasks)})
+        done = 0
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            index = pending.pop(ready[0])
+            results[index] = ray.get(ready[0])
+            done += 1
+            if on_result is not None:
+                on_result(index, results[index])
+            if progress is not None:
+                progress(done, total)
+    except BaseException:
+        for reference in pending:
+            ray.cancel(reference, force=True)
+        raise
+    finally:
+        ray.shutdown()
     return results

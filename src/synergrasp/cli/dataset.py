@@ -38,6 +38,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--restarts", type=int, default=7, help="re-tries of a failed trial (default %(default)s)")
     parser.add_argument("--workers", type=int, default=None, help="processes, one object each (default: all cores)")
+    parser.add_argument("--ray", metavar="auto|HOST:PORT",
+                        help="run the objects as tasks on this Ray cluster instead of local processes "
+                        "(pip install 'synergrasp[ray]'; DIR must be a path every node writes to)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(handler=run)
@@ -99,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
     entries = collect_objects(args.objects)
     load_robot(args.hand)  # an unknown or broken hand is refused before any work
     with progress("dataset objects", len(entries), quiet=args.quiet or args.json) as bar:
-        result = build_dataset(entries, args.out, settings, workers=args.workers, progress=bar)
+        result = build_dataset(entries, args.out, settings, workers=args.workers, ray=args.ray, progress=bar)
     _print_summary(result.index, args.out, args.json)
     if result.interrupted:
         print("synergrasp dataset: interrupted; the index and the shards keep what finished (run it again to "

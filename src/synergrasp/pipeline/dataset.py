@@ -5,8 +5,9 @@ an index of them, re-runs that keep what is finished.
 and ``DIR/objects/KEY/validate.h5`` its feasible grasps with the physics verdict (``success``); ``DIR/index.h5``
 (:mod:`synergrasp.io.dataset_index`) has a row per object and stage. Each object is one task of
 :func:`synergrasp.parallel.run_tasks` (its stages run in the worker, one process each; the worker writes the
-object's shards, the driver the index), so ``workers`` processes take objects as they come free and the shards do
-not depend on the worker count.
+object's shards, the driver the index), so ``workers`` processes, or the CPUs of a Ray cluster
+(:func:`synergrasp.parallel.run_ray_tasks`), take objects as they come free, and the shards do not depend on the
+worker count or on where they ran.
 
 A stage's shard is kept when its index row is ``done`` with the settings hash the stage has now
 (:func:`synergrasp.pipeline.ledger.step_key` of its settings, the object, the hand and the shard it reads). An
@@ -33,7 +34,7 @@ from synergrasp.generate.trials import DEFAULT_POSITIONS
 from synergrasp.io import GraspWriter, read_grasps, write_grasps
 from synergrasp.io.dataset_index import DatasetIndex, IndexRow, index_path, now_utc, read_index, write_index
 from synergrasp.objects.collection import ObjectEntry
-from synergrasp.parallel import run_tasks
+from synergrasp.parallel import ray_address, run_ray_tasks, run_tasks
 from synergrasp.pipeline.ledger import step_key
 from synergrasp.sim.options import ValidationOptions
 
@@ -218,7 +219,8 @@ def _waiting(folder: Path, entry: ObjectEntry, stage: str, key: str) -> IndexRow
 
 
 def build_dataset(entries: Sequence[ObjectEntry], folder: str | os.PathLike[str], settings: DatasetSettings, *,
-                  workers: int | None = None, progress: Callable[[int, int], None] | None = None,
+                  workers: int | None = None, ray: str | None = None,
+                  progress: Callable[[int, int], None] | None = None,
                   report: Callable[[IndexRow], None] | None = None) -> DatasetResult:
     """Run ``settings.stages`` on every object of ``entries`` into dataset folder ``folder`` (module docstring).
 
@@ -227,6 +229,8 @@ def build_dataset(entries: Sequence[ObjectEntry], folder: str | os.PathLike[str]
         folder: the dataset folder (made if missing); an index of another hand there is refused.
         settings: what decides the shards.
         workers: processes (None: every core; 1: here).
+        ray: run the objects as tasks on this Ray cluster instead (``auto`` or ``HOST:PORT``; ``workers`` does
+            not apply: the cluster's CPUs decide). The shard folder must be one the cluster's workers write to.
         progress: called as ``progress(objects_done, objects_to_run)`` after each object.
         report: called with each stage's index row as it comes.
 
@@ -234,7 +238,9 @@ def build_dataset(entries: Sequence[ObjectEntry], folder: str | os.PathLike[str]
     under way keep their finished chunks for the next run.
     """
     workers = check_workers(workers)
-    folder = Path(folder)
+    if ray is not None:
+        ray = ray_address(ray)  # before anything is written
+    folder = Path(folder).absolute()  # as the workers see it, wherever they run
     folder.mkdir(parents=True, exist_ok=True)
     path = index_path(folder)
     previous = read_index(path) if path.exists() else None
@@ -270,8 +276,12 @@ def build_dataset(entries: Sequence[ObjectEntry], folder: str | os.PathLike[str]
 
     interrupted = False
     try:
-        run_tasks(_run_object, tasks, workers=workers, setup=_Worker, setup_args=(settings, folder),
-                  on_result=finished, progress=progress)
+        if ray is None:
+            run_tasks(_run_object, tasks, workers=workers, setup=_Worker, setup_args=(settings, folder),
+                      on_result=finished, progress=progress)
+        else:
+            run_ray_tasks(_run_object, tasks, address=ray, setup=_Worker, setup_args=(settings, folder),
+                          on_result=finished, progress=progress)
     except KeyboardInterrupt:
         interrupted = True
         for entry, stages in tasks:  # the objects under way: what their shards kept
