@@ -9,8 +9,6 @@ from collections import Counter
 from synergrasp.cli.output import add_sidecar_argument, print_json, print_table, progress
 from synergrasp.errors import InvalidParameterError
 
-EXIT_INTERRUPTED = 130
-
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     # the library's defaults, typed here (the help loads no MuJoCo; a test compares them)
@@ -107,5 +105,7 @@ def run(args: argparse.Namespace) -> int:
     if result.interrupted:
         print("synergrasp dataset: interrupted; the index and the shards keep what finished (run it again to "
               "go on)", file=sys.stderr)
+        from synergrasp.cli.main import EXIT_INTERRUPTED
+
         return EXIT_INTERRUPTED
     return 0

@@ -145,22 +145,18 @@ def _run_object(worker: _Worker, entry: ObjectEntry, stages: tuple[str, ...]) ->
             if obj is None:
                 obj = get_object(entry.spec)
             counts = (_generate if stage == "generate" else _validate)(worker, entry, obj, path, keys)
-        except KeyboardInterrupt:
-            raise
-        except Exception as error:  # noqa: BLE001 - a failing object is recorded, the others go on
+        except Exception as error:  # noqa: BLE001 - a failing object is recorded, the others go on (not Ctrl-C)
             message = " ".join(str(error).split()) or type(error).__name__
             rows.append(IndexRow(entry.spec, entry.key, stage, "", "failed", 0, 0, -1,
                                  time.perf_counter() - start, keys[stage], f"{type(error).__name__}: {message}"))
             break
-        status, grasps, feasible, held = counts
-        rows.append(IndexRow(entry.spec, entry.key, stage, path.relative_to(worker.folder).as_posix(), status,
-                             grasps, feasible, held, time.perf_counter() - start, keys[stage]))
-        if status != "done":
-            break
+        rows.append(IndexRow(entry.spec, entry.key, stage, path.relative_to(worker.folder).as_posix(), "done",
+                             *counts, time.perf_counter() - start, keys[stage]))
     return rows
 
 
-def _generate(worker: _Worker, entry: ObjectEntry, obj, path: Path, keys: dict[str, str]) -> tuple:
+def _generate(worker: _Worker, entry: ObjectEntry, obj, path: Path, keys: dict[str, str]) -> tuple[int, int, int]:
+    """Generate ``entry``'s shard at ``path`` (resumed from an interrupted one); (rows, feasible, -1)."""
     from synergrasp.generate import generate_grasps
 
     settings = worker.settings
@@ -186,10 +182,11 @@ def _generate(worker: _Worker, entry: ObjectEntry, obj, path: Path, keys: dict[s
     write_grasps(path, replace(grasps, attrs={**grasps.attrs, **attrs}), {"complete": not interrupted})
     if interrupted:
         raise KeyboardInterrupt
-    return "done", len(grasps), int(grasps.feasible.sum()), -1
+    return len(grasps), int(grasps.feasible.sum()), -1
 
 
-def _validate(worker: _Worker, entry: ObjectEntry, obj, path: Path, keys: dict[str, str]) -> tuple:
+def _validate(worker: _Worker, entry: ObjectEntry, obj, path: Path, keys: dict[str, str]) -> tuple[int, int, int]:
+    """Validate ``entry``'s feasible generated grasps into the shard at ``path``; (rows, rows, held)."""
     from synergrasp.sim.validate import validate_grasp_set
 
     generated = read_grasps(shard_path(worker.folder, entry, "generate"))
@@ -197,7 +194,7 @@ def _validate(worker: _Worker, entry: ObjectEntry, obj, path: Path, keys: dict[s
     validated, result = validate_grasp_set(feasible, worker.hand, obj, options=worker.settings.validation,
                                            workers=1)
     write_grasps(path, replace(validated, attrs={**validated.attrs, SETTINGS_ATTR: keys["validate"]}))
-    return "done", len(validated), len(validated), int(np.sum(result.success))
+    return len(validated), len(validated), int(np.sum(result.success))
 
 
 def _kept(index: DatasetIndex | None, folder: Path, entry: ObjectEntry, stage: str, key: str) -> IndexRow | None:
