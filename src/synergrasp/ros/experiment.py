@@ -37,8 +37,6 @@ RUN_TIMEOUT = 600.0
 """[s] the longest one run may take over the topics."""
 CONNECT_TIMEOUT = 60.0
 """[s] the longest the nodes may take to start and connect."""
-RECORDING_NICENESS = 5
-"""How far below the recorder the nodes run while a bag is recorded (``nice``)."""
 RECORDER_LAG = 1.0
 """[s] given to ``rosbag record`` for the messages still on their way to it after the last outcome came here."""
 
@@ -61,15 +59,14 @@ def robot_namespaces(robots: int) -> list[str]:
     return [""] if robots == 1 else [f"robot{k}" for k in range(1, robots + 1)]
 
 
-def start_nodes(model: str | os.PathLike[str], robots: int = 1, niceness: int = 0) -> list[subprocess.Popen]:
+def start_nodes(model: str | os.PathLike[str], robots: int = 1) -> list[subprocess.Popen]:
     """The planner and, for each robot's namespace (:func:`robot_namespaces`), its arm controller, hand controller
     and sim: each ``python -m synergrasp ros NODE`` in a process of its own (the master's address from this
-    process's environment), ``niceness`` below this process's priority."""
+    process's environment)."""
     def node(name: str, namespace: str, *arguments: str) -> subprocess.Popen:
         remap = [f"__ns:=/{namespace}"] if namespace else []
         return subprocess.Popen([sys.executable, "-m", "synergrasp", "ros", name, *arguments, *remap],
-                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
-                                preexec_fn=(lambda: os.nice(niceness)) if niceness else None)
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
 
     processes = [node("planner", "", "--model", str(model))]
     for namespace in robot_namespaces(robots):
@@ -146,9 +143,7 @@ def run_ros_experiment(model: str | os.PathLike[str], grasps: Sequence[tuple[str
     options = ReachOptions()
     types = message_types()
     with Master() as master:
-        # Recording, the nodes run below the recorder's priority: on a busy machine rosbag's subscriber queues
-        # (100 messages) would overflow while the lock-stepped nodes keep every core.
-        processes = start_nodes(Path(model).absolute(), robots, RECORDING_NICENESS if bag else 0) if start else []
+        processes = start_nodes(Path(model).absolute(), robots) if start else []
         recorder = None
         try:
             rospy.init_node("synergrasp_experiment", disable_signals=True)
