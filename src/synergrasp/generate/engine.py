@@ -16,7 +16,7 @@ the chunks those rows do not cover.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 
 import numpy as np
 
@@ -37,9 +37,6 @@ from synergrasp.spatial import matrix_exp
 
 TRIAL_COLUMN = "trial"
 """The extra column holding each row's trial number (position-major, from 0)."""
-_CHUNK_COLUMNS = ("position", "rotation", "joints", "feasible", "epsilon", "volume", "penetration", "contacts",
-                  "init_position", "init_rotation", "iterations", TRIAL_COLUMN)
-"""The columns of a solved chunk (:func:`_solve_chunk`)."""
 CHUNK_SIZE = 160
 """Trials per work unit: large enough to vectorize well, small enough for a responsive progress bar."""
 DEFAULT_RESTARTS = 7
@@ -206,7 +203,7 @@ def generate_grasps(
     covered, resumed = _resumed_chunks(resume, chunks, attrs)
     finished: list[tuple[np.ndarray, dict[str, np.ndarray]]] = []
     if resumed is not None:
-        finished.append((np.sort(resumed.extra[TRIAL_COLUMN]), _columns(resumed)))
+        finished.append((np.sort(resumed.extra[TRIAL_COLUMN]), _columns(resumed, _solve_chunk_empty(model))))
     done = 0 if resumed is None else len(resumed)
     interrupted = False
 
@@ -235,10 +232,10 @@ def generate_grasps(
     return _rows(model, hand_label, object_label, {key: value[order] for key, value in columns.items()}, attrs)
 
 
-def _columns(rows: GraspSet) -> dict[str, np.ndarray]:
-    """The columns :func:`_solve_chunk` gives, of grasp file rows (sorted by trial)."""
+def _columns(rows: GraspSet, names: Iterable[str]) -> dict[str, np.ndarray]:
+    """The columns ``names`` (those :func:`_solve_chunk` gives) of grasp file rows, sorted by trial."""
     rows = rows.select(np.argsort(rows.extra[TRIAL_COLUMN], kind="stable"))
-    return {key: rows.extra[key] if key == TRIAL_COLUMN else getattr(rows, key) for key in _CHUNK_COLUMNS}
+    return {key: rows.extra[key] if key == TRIAL_COLUMN else getattr(rows, key) for key in names}
 
 
 def _solve_chunk_empty(hand: RobotModel) -> dict[str, np.ndarray]:
