@@ -95,6 +95,55 @@ def test_a_master_of_our_own_starts_on_loopback_and_stops(monkeypatch):
     assert process.poll() is not None and not master_online(master.uri)
 
 
+# Publishes ``argv[1]`` states on robot1's topic and as many joint states, as fast as it can, once the recorder is
+# connected to both.
+_PUBLISHER = """
+import sys
+from synergrasp.ros.messages import message_types
+from synergrasp.ros.nodes import publisher
+from synergrasp.ros.runtime import import_rospy
+rospy, State = import_rospy(), message_types()["ReachState"]
+from sensor_msgs.msg import JointState
+rospy.init_node("synergrasp_test_publisher", disable_signals=True)
+states, joints = publisher("state", "robot1"), publisher("joint_states", data_class=JointState)
+while states.get_num_connections() < 1 or joints.get_num_connections() < 1:
+    rospy.sleep(0.02)
+for step in range(int(sys.argv[1])):
+    state = State(run=3, step=step, contact_force=0.5 * step)
+    state.joints = JointState(name=["a", "b"], position=[step, -step])
+    states.publish(state)
+    joints.publish(state.joints)
+"""
+
+
+def test_the_recorder_keeps_every_message_of_a_publisher_faster_than_it_and_closes_the_bag(tmp_path, monkeypatch):
+    """20,000 messages published back to back on two topics (one of our genpy-built types, one standard) by a
+    publisher that connects after the recorder started: every one is in the bag, in order, with its content, and
+    the bag is at its path only once closed."""
+    _ros_or_skip()
+    from synergrasp.ros.experiment import start_recorder, stop_recorder
+    from synergrasp.ros.recorder import partial_path
+    from synergrasp.ros.runtime import Master
+
+    monkeypatch.delenv("ROS_MASTER_URI", raising=False)
+    bag, count = tmp_path / "fast.bag", 10_000
+    with Master():
+        recorder = start_recorder(bag, ["/joint_states", "/robot1/synergrasp/state"], wait=False)
+        assert partial_path(bag).exists() and not bag.exists()
+        subprocess.run([sys.executable, "-c", _PUBLISHER, str(count)], check=True, timeout=300)
+        stop_recorder(recorder)
+    assert recorder.returncode == 0 and recorder.stdout.read().decode().strip() == f"{bag}: {2 * count} messages"
+    assert bag.exists() and not partial_path(bag).exists()
+    import rosbag
+
+    with rosbag.Bag(str(bag)) as recorded:
+        states = [m for _, m, _ in recorded.read_messages(topics=["/robot1/synergrasp/state"])]
+        joints = [m for _, m, _ in recorded.read_messages(topics=["/joint_states"])]
+    assert [s.step for s in states] == list(range(count)) == [int(j.position[0]) for j in joints]
+    assert [s.contact_force for s in states] == [0.5 * k for k in range(count)]
+    assert all(list(s.joints.position) == [k, -k] for k, s in enumerate(states))
+
+
 @pytest.fixture(scope="module")
 def model_file(tmp_path_factory) -> Path:
     """A model of three networks trained on the synthetic robot grasp database."""
@@ -199,11 +248,12 @@ def test_the_experiment_over_ros_gives_the_in_process_outcomes_grasp_by_grasp(tm
         assert ours.palm_error_rad == pytest.approx(theirs.palm_error_rad, abs=1e-9)
     import rosbag
 
-    with rosbag.Bag(str(tmp_path / "experiment.bag")) as recorded:  # every run, to its last step
+    with rosbag.Bag(str(tmp_path / "experiment.bag")) as recorded:  # every message of every run
         outcomes = [message for _, message, _ in recorded.read_messages(
             topics=["/robot1/synergrasp/arm/outcome", "/robot2/synergrasp/arm/outcome"])]
-        states = recorded.get_message_count(["/robot1/synergrasp/state", "/robot2/synergrasp/state"])
+        counts = {name: recorded.get_message_count([f"/robot1/{name}", f"/robot2/{name}"])
+                  for name in ("synergrasp/state", "joint_states", "clock", "synergrasp/arm/command")}
     assert [o.last_step for o in sorted(outcomes, key=lambda o: o.run)] == [run.steps for run in runs]
-    # rosbag record drops a few states when the nodes keep both cores busy (its subscriber queues hold 100
-    # messages): 6 and 64 of 128,376 in two runs; the outcomes and all but those are there
-    assert 0.999 * sum(run.steps + 1 for run in runs) <= states <= sum(run.steps + 1 for run in runs)
+    states = sum(run.steps + 1 for run in runs)  # a state per step and one for the step the outcome answers
+    assert counts == {"synergrasp/state": states, "joint_states": states, "clock": states,
+                      "synergrasp/arm/command": states - len(runs)}

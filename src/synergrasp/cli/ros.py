@@ -15,7 +15,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "'ros experiment MODEL' starts a master on loopback (or uses ROS_MASTER_URI), the planner and each robot's "
         "nodes, and runs paper 1's ten grasps over the topics, with the records of 'synergrasp experiment'. "
         "'ros NODE' runs one node; 'ros package' writes them as a package for roslaunch.")
-    commands = parser.add_subparsers(dest="ros_command", metavar="NODE|experiment|package|export", required=True)
+    commands = parser.add_subparsers(dest="ros_command", metavar="NODE|experiment|record|package|export",
+                                     required=True)
     for node, help_text in (("planner", "the networks: grasp requests -> synergy coefficients and palm pose"),
                             ("hand_controller", "the synergy-space closing on the measured efforts"),
                             ("arm_controller", "the reach's phases and the CLIK along the planned path"),
@@ -38,6 +39,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     experiment.add_argument("--json", action="store_true")
     experiment.add_argument("--quiet", action="store_true", help="no progress bar")
     experiment.set_defaults(handler=run_experiment)
+    record = commands.add_parser(
+        "record", help="record topics into a ROS 1 bag, dropping nothing (Ctrl-C stops)",
+        description="Subscribes to each TOPIC with no queue limit and writes the messages' bytes as they came into "
+        "FILE.bag.partial, renamed to FILE.bag when stopped (Ctrl-C or SIGTERM) and the topics have gone quiet. "
+        "Prints 'recording ...' once connected to every publisher the master lists.")
+    record.add_argument("bag", metavar="FILE.bag")
+    record.add_argument("topics", nargs="+", metavar="TOPIC", help="topic names (relative ones in the root namespace)")
+    record.add_argument("--wait", action="store_true", help="start only once every topic has a publisher")
+    record.set_defaults(handler=run_record)
     package = commands.add_parser("package", help="write the nodes as a ROS package for roslaunch (no catkin)",
                                   description="Writes FOLDER/synergrasp_ros: package.xml, the node executable (this "
                                   "Python) and launch/paper1.launch, launch/robot.launch. Then: "
@@ -82,6 +92,16 @@ def run_export(args: argparse.Namespace) -> int:
 
     count = export_bag(args.bag, args.out, args.to)
     print(f"{args.out}: {count} messages")
+    return 0
+
+
+def run_record(args: argparse.Namespace) -> int:
+    from synergrasp.ros.recorder import record
+
+    topics = [name if name.startswith("/") else f"/{name}" for name in args.topics]
+    count = record(args.bag, topics, wait_for_publishers=args.wait,
+                   ready=lambda: print(f"recording {len(topics)} topics into {args.bag}", flush=True))
+    print(f"{args.bag}: {count} messages")
     return 0
 
 

@@ -8,13 +8,14 @@ approach posture from the plan, as ``synergrasp experiment`` takes it), then tha
 until its arm controller's ``ArmOutcome``; success is judged from the object's pose and table contact at that last
 step, as the sim's state showed them to the arm (the object risen by the lift less the tolerance, off the table).
 Runs are :data:`RUN_SPACING` seconds apart in sim time; requests and runs are numbered from a base taken from the
-clock, so two experiments against the same running nodes do not mix. ``bag``: every topic recorded by
-``rosbag record`` into a ROS 1 bag.
+clock, so two experiments against the same running nodes do not mix. ``bag``: every topic recorded into a ROS 1
+bag by ``synergrasp ros record`` (:mod:`synergrasp.ros.recorder`, which drops nothing).
 """
 
 from __future__ import annotations
 
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -37,8 +38,6 @@ RUN_TIMEOUT = 600.0
 """[s] the longest one run may take over the topics."""
 CONNECT_TIMEOUT = 60.0
 """[s] the longest the nodes may take to start and connect."""
-RECORDER_LAG = 1.0
-"""[s] given to ``rosbag record`` for the messages still on their way to it after the last outcome came here."""
 
 
 @dataclass(frozen=True)
@@ -88,12 +87,25 @@ def stop_processes(processes: list[subprocess.Popen]) -> None:
             process.wait()
 
 
+def start_recorder(bag: str | os.PathLike[str], topics: Sequence[str], wait: bool) -> subprocess.Popen:
+    """``synergrasp ros record`` of ``topics`` into ``bag`` in a process of its own, once it is connected to every
+    publisher of them (``wait``: and every topic has one)."""
+    command = [sys.executable, "-m", "synergrasp", "ros", "record", str(bag), *topics, *(["--wait"] if wait else [])]
+    recorder = subprocess.Popen(command,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    ready, _, _ = select.select([recorder.stdout], [], [], CONNECT_TIMEOUT)
+    if not ready or not recorder.stdout.readline().startswith(b"recording"):
+        stop_processes([recorder])
+        message = recorder.stderr.read().decode(errors="replace").strip().splitlines()
+        raise RuntimeError(f"the bag recorder did not start: {message[-1] if message else 'no connection'}")
+    return recorder
+
+
 def stop_recorder(recorder: subprocess.Popen) -> None:
-    """Stop ``rosbag record`` as Ctrl-C does (it closes the bag), once the last messages have reached it."""
-    time.sleep(RECORDER_LAG)
+    """Stop the recorder as Ctrl-C does: it writes what is still on its way to it, then closes the bag."""
     recorder.send_signal(signal.SIGINT)
     try:
-        recorder.wait(timeout=30)
+        recorder.wait(timeout=60)
     except subprocess.TimeoutExpired:
         stop_processes([recorder])
 
@@ -156,10 +168,7 @@ def run_ros_experiment(model: str | os.PathLike[str], grasps: Sequence[tuple[str
             _wait_connected([(requests, 1), *((runs[n], 3) for n in namespaces)], processes)
             if bag is not None:
                 topics = {topic(role, n) for role in TOPICS for n in namespaces}
-                recorder = subprocess.Popen(["rosbag", "record", "-O", str(bag), *sorted(topics)],
-                                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                            start_new_session=True, env={**os.environ, "ROS_MASTER_URI": master.uri})
-                time.sleep(2.0)  # rosbag subscribes to the topics
+                recorder = start_recorder(bag, sorted(topics), wait=start)
             base = (int(time.time()) % 2**21) << 10  # this experiment's numbers: 1024 of them, new every second
             orders: list[_RunOrder] = []
             for index, (spec, grasp_type) in enumerate(grasps):

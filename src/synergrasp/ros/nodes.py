@@ -123,15 +123,16 @@ def subscribe(inbox: Inbox, roles: tuple[str, ...], robot: str = "") -> None:
                          tcp_nodelay=True)
 
 
-def publisher(role: str, robot: str = ""):
-    """A publisher of topic ``role`` of the robot in namespace ``robot``, latched (a node that subscribes late, at
-    start-up, still gets the last message) and synchronous (the message is on its sockets when ``publish``
-    returns: no queue thread in the lock step's path)."""
+def publisher(role: str, robot: str = "", data_class: type | None = None):
+    """A publisher of topic ``role`` of the robot in namespace ``robot`` (of ``data_class``; default: our type of
+    the role, :data:`KINDS`), latched (a node that subscribes late, at start-up, still gets the last message) and
+    synchronous (the message is on its sockets when ``publish`` returns: no queue thread in the lock step's path,
+    and none that drops a message when it falls behind)."""
     rospy = import_rospy()
     with warnings.catch_warnings():  # rospy asks for a queue_size, which would put a thread in the path
         warnings.simplefilter("ignore", SyntaxWarning)
-        return rospy.Publisher(topic(role, robot), message_types()[KINDS[role]], queue_size=None, tcp_nodelay=True,
-                               latch=True)
+        return rospy.Publisher(topic(role, robot), data_class or message_types()[KINDS[role]], queue_size=None,
+                               tcp_nodelay=True, latch=True)
 
 
 def prediction_of(plan) -> object:
@@ -305,8 +306,7 @@ def run_sim() -> None:
     scenes, inbox = _Scenes(options), Inbox()
     subscribe(inbox, ("run", "arm_command", "hand_command", "outcome"))
     states = publisher("state")
-    joint_states = rospy.Publisher(TOPICS["joint_states"], JointState, queue_size=100, tcp_nodelay=True)
-    clock = rospy.Publisher(TOPICS["clock"], Clock, queue_size=100, tcp_nodelay=True)
+    joint_states, clock = publisher("joint_states", data_class=JointState), publisher("clock", data_class=Clock)
     State = message_types()["ReachState"]
     for run, scene in _runs(inbox, scenes):
         sim = ReachSimulation(scene, options)
