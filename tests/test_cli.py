@@ -165,6 +165,9 @@ def test_command_defaults_are_the_library_defaults():
     dataset, library = parser.parse_args(["dataset", "sphere:diameter=0.05", "--out", "d"]), DatasetSettings("h")
     assert (tuple(dataset.stages.split(",")), dataset.trials, dataset.positions, dataset.seed, dataset.restarts) == (
         library.stages, library.trials, library.positions, library.seed, library.restarts)
+    learning = library.learning
+    assert (dataset.synergies, dataset.learn_rows, dataset.synthesis_trials) == (
+        learning.synergies, learning.rows, learning.synthesis_trials)
 
 
 def test_robots_describes_one_hand_as_the_tool_sees_it(tmp_path, capsys):

@@ -157,6 +157,77 @@ def test_an_interrupted_dataset_resumes_from_its_finished_chunks_and_equals_one_
             np.testing.assert_array_equal(ours.columns()[column], value, err_msg=column)
 
 
+def test_the_learn_stages_fit_one_basis_over_all_objects_and_a_graspable_space_per_object(tmp_path, capsys):
+    """Every stage in two worker processes: the learn shards hold one synergy basis, the PCA of both objects'
+    validated rows, and each object's mixture fitted in it as this process fits it; the synthesize shards are
+    paper 2's protocol on those models. A re-run keeps everything; ``learn DIR`` with other settings re-learns
+    and marks the synthesis it outdates pending."""
+    from sklearn.decomposition import PCA
+
+    from synergrasp.graspable.files import model_from_data
+    from synergrasp.graspable.learning import learn_grasp_model
+    from synergrasp.graspable.synthesis_run import synthesize_grasps
+    from synergrasp.io import read_model
+    from synergrasp.objects import get_object
+    from synergrasp.pipeline.dataset import STAGES, LearnSettings
+    from synergrasp.robots import load_robot
+
+    entries = [SPHERE, ObjectEntry("cylinder:diameter=0.05,height=0.2")]
+    learning = LearnSettings(rows="feasible", synthesis_trials=6)
+    settings = DatasetSettings(hand="barrett", trials=12, positions=2, restarts=1, stages=STAGES, learning=learning)
+    result = build_dataset(entries, tmp_path / "ds", settings, workers=2)
+    assert (result.ran, result.failed) == (8, 0)
+    validated = [read_grasps(shard_path(tmp_path / "ds", e, "validate")) for e in entries]
+    joints = np.concatenate([v.joints for v in validated])
+    pca = PCA(n_components=3).fit(joints)
+    hand = load_robot("barrett")
+    for entry, rows in zip(entries, validated):
+        data = read_model(shard_path(tmp_path / "ds", entry, "learn"))
+        model = model_from_data(data)
+        np.testing.assert_allclose(np.abs(model.synergies_.components_), np.abs(pca.components_), atol=1e-10)
+        np.testing.assert_allclose(model.synergies_.mean_, pca.mean_, atol=1e-12)
+        alone = learn_grasp_model(rows, rows="all", synergy_basis=model.synergies_, workers=1)
+        np.testing.assert_array_equal(model.space_.means_, alone.space_.means_)
+        assert data.object == entry.spec and result.index.row(entry.key, "learn").grasps == len(rows)
+        synthesized = read_grasps(shard_path(tmp_path / "ds", entry, "synthesize"))
+        expected = synthesize_grasps(model, hand, get_object(entry.spec), hand_name="barrett",
+                                     object_name=entry.spec, n_trials=6).grasps
+        np.testing.assert_array_equal(synthesized.position, expected.position)
+        assert result.index.row(entry.key, "synthesize").feasible == int(expected.feasible.sum())
+    again = build_dataset(entries, tmp_path / "ds", settings, workers=1)
+    assert (again.ran, again.kept) == (0, 8)
+    assert main(["learn", str(tmp_path / "ds"), "--rows", "feasible", "--synergies", "2", "--workers", "1",
+                 "--quiet"]) == 0
+    assert "stages 6 done, 2 pending" in capsys.readouterr().out
+    index = read_index(index_path(tmp_path / "ds"))
+    assert [index.row(e.key, "synthesize").status for e in entries] == ["pending", "pending"]
+    assert read_model(shard_path(tmp_path / "ds", SPHERE, "learn")).pca.components.shape[0] == 2
+    from synergrasp.report.dataset import RENDER_SIZE, write_dataset_summary
+
+    page = write_dataset_summary(tmp_path / "ds", index).read_text()
+    for entry in entries:  # the table's counts are the index's, and each object with a feasible grasp is drawn
+        generated, checked = index.row(entry.key, "generate"), index.row(entry.key, "validate")
+        assert f"<td>{generated.feasible}/{generated.grasps}</td>" in page
+        assert f"<td>{checked.held}/{checked.grasps}</td>" in page
+    drawn = [e for e, v in zip(entries, validated) if len(v)]
+    assert page.count("<img ") == len(drawn) > 0
+    import base64
+    import io
+
+    from PIL import Image
+
+    first = page.split("data:image/png;base64,")[1].split('"')[0]
+    image = np.asarray(Image.open(io.BytesIO(base64.b64decode(first))).convert("RGB"))
+    assert image.shape == (RENDER_SIZE[1], RENDER_SIZE[0], 3) and image.std() > 5  # a picture, not a blank
+    for arguments, message in (([str(tmp_path / "ds"), "--out", "m.h5"], "'--out' option applies to a grasp file"),
+                               ([str(tmp_path / "ds"), "--method", "gmr"], "'--method' option"),
+                               ([str(tmp_path / "ds"), "--rows", "all"], "held or feasible rows"),
+                               ([str(tmp_path)], "no dataset index")):
+        assert main(["learn", *arguments]) == 2
+        error = capsys.readouterr().err.strip()
+        assert message in error and "\n" not in error
+
+
 def test_the_command_builds_shows_and_refuses_in_one_line(tmp_path, capsys):
     out = tmp_path / "ds"
     assert main(["dataset", "sphere:diameter=0.07", "--out", str(out), "--trials", "2", "--positions", "1",
@@ -168,10 +239,12 @@ def test_the_command_builds_shows_and_refuses_in_one_line(tmp_path, capsys):
 
     status = json.loads(capsys.readouterr().out)
     assert status["statuses"] == {"done": 1} and status["stages"]["generate"]["grasps"] == 2
+    assert "sphere:diameter=0.07" in (out / "summary.html").read_text()
     for arguments, message in ((["sphere:diameter=0.07"], "--out DIR is required"),
                                (["--out", str(out)], "give the OBJECTS"),
                                (["sphere:diameter=0.07", "--out", str(out), "--stages", "validate"], "leading part"),
                                (["--status", str(tmp_path)], "no dataset index"),
+                               (["sphere:diameter=0.07", "--out", str(out), "--summary"], "goes with --status"),
                                (["sphere:diameter=0.07", "--out", str(out), "--hand", "nohand"], "nohand"),
                                (["sphere:diameter=0.07", "--out", str(tmp_path / "new"), "--ray", "127.0.0.1:9"],
                                 "no Ray cluster at '127.0.0.1:9'")):
@@ -191,9 +264,9 @@ def _free_port() -> int:
 
 @pytest.mark.slow
 def test_a_dataset_on_a_local_ray_cluster_survives_a_killed_worker_and_equals_the_local_one(tmp_path):
-    """A real Ray cluster (``ray start --head`` on loopback, 2 CPUs): when the first object is done, a worker busy
-    with another is killed; Ray runs its task again, the dataset completes, and its index and shards are those of
-    the same objects run in this process, every object's shard once."""
+    """20 objects on a real Ray cluster (``ray start --head`` on loopback, 2 CPUs): when the first object is done,
+    a worker busy with another is killed; Ray runs its task again, the dataset completes, and its index and shards
+    are those of the same objects run in two local processes, every object's shard once."""
     ray = pytest.importorskip("ray")
     import os
     import signal
@@ -208,9 +281,10 @@ def test_a_dataset_on_a_local_ray_cluster_survives_a_killed_worker_and_equals_th
                              "--port", str(port), "--num-cpus", "2", "--include-dashboard", "false",
                              "--disable-usage-stats"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
-    entries = [SPHERE, CYLINDER, ObjectEntry("box:length=0.05,width=0.04,height=0.12"),
-               ObjectEntry("sphere:diameter=0.05")]
-    settings = DatasetSettings(hand="barrett", trials=6, positions=2, restarts=1, stages=("generate",))
+    entries = [ObjectEntry(f"sphere:diameter={0.04 + 0.005 * k:g}") for k in range(7)]
+    entries += [ObjectEntry(f"cylinder:diameter={0.03 + 0.005 * k:g},height={0.1 + 0.02 * k:g}") for k in range(7)]
+    entries += [ObjectEntry(f"box:length={0.04 + 0.01 * k:g},width=0.04,height=0.1") for k in range(6)]
+    settings = DatasetSettings(hand="barrett", trials=4, positions=2, restarts=1, stages=("generate",))
     killed: list[int] = []
 
     def kill_a_busy_worker(done: int, total: int) -> None:
@@ -236,8 +310,8 @@ def test_a_dataset_on_a_local_ray_cluster_survives_a_killed_worker_and_equals_th
     finally:
         head.send_signal(signal.SIGTERM)
         head.wait(timeout=60)
-    assert killed and not on_ray.interrupted and (on_ray.ran, on_ray.failed) == (4, 0)
-    here = build_dataset(entries, tmp_path / "here", settings, workers=1)
+    assert killed and not on_ray.interrupted and (on_ray.ran, on_ray.failed) == (20, 0)
+    here = build_dataset(entries, tmp_path / "here", settings, workers=2)
     assert [(r.key, r.status, r.grasps, r.feasible, r.settings) for r in on_ray.index.rows] == [
         (r.key, r.status, r.grasps, r.feasible, r.settings) for r in here.index.rows]
     assert sorted(p.relative_to(tmp_path / "ray") for p in (tmp_path / "ray").rglob("*") if p.is_file()) == sorted(

@@ -17,6 +17,17 @@ def test_off_a_terminal_a_line_is_printed_at_each_tenth():
     assert lines[5].startswith("  grasps:  50 % (10/20, ")
 
 
+def test_the_time_left_and_a_note_follow_the_counts_on_and_off_a_terminal():
+    lines, stream = [], io.StringIO()
+    for console in (Console(write=lines.append), Console(stream, terminal=True)):
+        with console.progress("objects", 4) as bar:
+            bar.note = "12.5 grasps/s"
+            bar.update(2)
+    assert lines[0].startswith("  objects:  50 % (2/4, ") and lines[0].endswith(" left, 12.5 grasps/s)")
+    drawn = stream.getvalue().split("\r")[-1].rstrip()
+    assert drawn.startswith(f"objects [{'#' * 15}{' ' * 15}] 2/4 ") and drawn.endswith(" left, 12.5 grasps/s")
+
+
 def test_the_callback_form_sets_the_total_and_never_passes_it():
     lines: list[str] = []
     with Console(write=lines.append).progress("mixtures") as bar:

@@ -97,7 +97,7 @@ class Progress:
     ``with console.progress("validate", n) as bar: ... bar.update(1)``; or pass ``bar`` itself as a
     :data:`ProgressCallback` (``bar(done, total)``), which also sets the total. On a terminal the bar is redrawn in
     place (at most every :data:`REDRAW_INTERVAL_S`); otherwise a line is printed at each tenth of the work reached
-    (none before the first item is done).
+    (none before the first item is done). :attr:`note` is shown after the counts (e.g. a rate).
     """
 
     def __init__(self, label: str, total: int, console: Console):
@@ -108,6 +108,12 @@ class Progress:
         self._start = time.perf_counter()
         self._last_draw = -float("inf")
         self._tenths_shown = -1
+        self.note = ""
+
+    @property
+    def elapsed(self) -> float:
+        """[s] since the job started."""
+        return time.perf_counter() - self._start
 
     def __enter__(self) -> Progress:
         self._show(force=True)
@@ -139,18 +145,20 @@ class Progress:
             return
         fraction = self.done / self.total if self.total else 0.0
         elapsed = time.perf_counter() - self._start
+        left = f"{format_duration(elapsed / fraction - elapsed)} left" if 0 < fraction < 1 else ""
         if self.console.terminal:
             now = time.perf_counter()
             if not force and now - self._last_draw < REDRAW_INTERVAL_S and self.done < self.total:
                 return
             self._last_draw = now
             bar = "#" * int(fraction * BAR_WIDTH)
-            left = f"{format_duration(elapsed / fraction - elapsed)} left" if 0 < fraction < 1 else ""
-            self.console.stream.write(f"\r{self.label} [{bar:<{BAR_WIDTH}}] {self.done}/{self.total} {left:<16}")
+            tail = ", ".join(part for part in (left, self.note) if part)
+            self.console.stream.write(f"\r{self.label} [{bar:<{BAR_WIDTH}}] {self.done}/{self.total} {tail:<40}")
             self.console.stream.flush()
             return
         tenths = int(10 * fraction)
         if tenths > self._tenths_shown and self.done > 0:  # nothing until work is done: an early error stays alone
             self._tenths_shown = tenths
-            counts = f"{self.done}/{self.total}, {format_duration(elapsed)}"
+            counts = ", ".join(part for part in (f"{self.done}/{self.total}", format_duration(elapsed), left,
+                                                 self.note) if part)
             self.console(f"  {self.label}: {100 * fraction:3.0f} % ({counts})")

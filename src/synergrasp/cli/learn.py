@@ -27,9 +27,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="learn synergies and a graspable space (GMM) from a grasp file",
         description="Fit PCA synergies of the finger joints and a GMM over (o1, o2, h, s) (paper 2, section III), "
         "or the joint-space GMM + GMR baseline, to the rows of a grasp file --rows chooses (default: feasible by our "
-        "exact checks); K by BIC unless given.",
+        "exact checks); K by BIC unless given. Given a dataset folder (synergrasp dataset), fits one synergy basis "
+        "to the training rows of every validated object (the hand's synergies, not an object's) and each object's "
+        "graspable space in that basis, into DIR/objects/KEY/learn.h5 (--rows held by default there; --synergies, "
+        "--rows, --seed, --workers and --ray apply).",
     )
-    parser.add_argument("grasps", metavar="GRASPS.h5", help="grasp file (from synergrasp generate or import)")
+    parser.add_argument("grasps", metavar="GRASPS.h5|DIR",
+                        help="grasp file (from synergrasp generate or import), or a dataset folder")
     parser.add_argument("--method", choices=("synergy", "gmr"), default="synergy",
                         help="synergy: paper 2's model (default); gmr: GMM over joints + GMR baseline")
     parser.add_argument("--synergies", type=int, default=None, metavar="NS",
@@ -42,19 +46,55 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="BIC that chooses K: standard (every free parameter, default) or paper (-2 ln L + K ln n)")
     parser.add_argument("--search", choices=("grid", "coarse-to-fine"), default="grid",
                         help="grid fits every K (the whole BIC curve); coarse-to-fine about half of them")
-    parser.add_argument("--rows", choices=TRAINING_ROWS, default="feasible",
-                        help="rows to learn from: feasible by our exact checks (default), held in the file's last "
+    parser.add_argument("--rows", choices=TRAINING_ROWS, default=None,
+                        help="rows to learn from: feasible by our exact checks (default; a dataset: held), held in "
+                        "the file's last "
                         "validate, or all (a dataset whose grasps are all good by its maker's word, e.g. imported "
                         "BODex grasps)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the k-means initialization (default %(default)s)")
-    parser.add_argument("--workers", type=int, default=None, help="processes of the BIC sweep (default: all cores)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="processes of the BIC sweep, or a dataset's objects (default: all cores)")
+    parser.add_argument("--ray", metavar="auto|HOST:PORT", help="a dataset's objects as tasks on this Ray cluster")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
-    parser.add_argument("--out", required=True, metavar="MODEL.h5", help="model file to write")
+    parser.add_argument("--out", metavar="MODEL.h5", help="model file to write (a grasp file's; required)")
     parser.set_defaults(handler=run_learn)
 
 
+def _learn_dataset(args: argparse.Namespace) -> int:
+    """``learn DIR``: the learn stage of a dataset."""
+    from synergrasp.cli.dataset import print_summary
+    from synergrasp.pipeline.dataset import LEARN_ROWS, LearnSettings, learn_dataset
+
+    given = {"--out": args.out is not None, "--method": args.method != "synergy",
+             "--components": args.components != "auto", "--component-range": args.component_range is not None,
+             "--criterion": args.criterion != "standard", "--search": args.search != "grid"}
+    refused = [option for option, changed in given.items() if changed]
+    if refused:
+        raise InvalidParameterError(f"The '{refused[0]}' option applies to a grasp file. Got the dataset folder "
+                                    f"{args.grasps} (its models are written into it).")
+    rows = args.rows or "held"
+    if rows not in LEARN_ROWS:
+        raise InvalidParameterError(f"A dataset learns from its {' or '.join(LEARN_ROWS)} rows. Got --rows {rows}.")
+    learning = LearnSettings(rows=rows, seed=args.seed,
+                             **({} if args.synergies is None else {"synergies": args.synergies}))
+    with progress("objects learned", 0, quiet=args.quiet or args.json) as bar:
+        result = learn_dataset(args.grasps, learning, workers=args.workers, ray=args.ray, progress=bar)
+    print_summary(result.index, args.grasps, args.json)
+    return 0
+
+
 def run_learn(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    if Path(args.grasps).is_dir():
+        return _learn_dataset(args)
+    if args.out is None:
+        raise InvalidParameterError("--out MODEL.h5 is required (the model file to write)")
+    if args.ray is not None:
+        raise InvalidParameterError("The '--ray' option applies to a dataset folder. Got the grasp file "
+                                    f"{args.grasps}.")
+    args.rows = args.rows or "feasible"
     from synergrasp.graspable.files import model_to_data
     from synergrasp.graspable.learning import learn_grasp_model, learn_summary, training_rows
     from synergrasp.graspable.paper import DEFAULT_COMPONENT_RANGE, PAPER_SYNERGIES

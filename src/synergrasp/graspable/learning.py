@@ -45,6 +45,7 @@ def learn_grasp_model(
     workers: int | None = None,
     progress: ProgressCallback | None = None,
     rows: str = "feasible",
+    synergy_basis: SynergyBasis | None = None,
 ) -> GraspModel:
     """Fit paper 2's model (``method="synergy"``) or the GMM + GMR baseline (``"gmr"``) to the feasible grasps.
 
@@ -53,7 +54,9 @@ def learn_grasp_model(
     n_synergies: synergies kept (synergy method only). n_components: ``"auto"`` (BIC over ``component_range``,
     inclusive) or a fixed K. criterion: ``"standard"`` or ``"paper"`` BIC (both curves are computed).
     workers: processes of the BIC sweep (None: all cores). progress: ``progress(done, total)`` after each mixture of
-    the BIC sweep.
+    the BIC sweep. synergy_basis: a fitted basis to keep as it is (one over many objects' grasps of the hand,
+    :func:`synergrasp.pipeline.dataset.build_dataset`) instead of fitting one to these grasps (``n_synergies`` does
+    not apply).
     Raises :class:`InvalidParameterError` when there are no such rows.
     """
     check_choice("method", method, METHODS)
@@ -63,8 +66,11 @@ def learn_grasp_model(
     space = GraspableSpace(n_components=n_components, component_range=tuple(component_range), criterion=criterion,
                            search=search, random_state=random_state, workers=workers)
     if method == SYNERGY_METHOD:
-        synergies = SynergyBasis(n_synergies=check_int("n_synergies", n_synergies, minimum=1))
-        return SynergyGraspModel(synergies=synergies, space=space).fit(
+        if synergy_basis is None:
+            synergies = SynergyBasis(n_synergies=check_int("n_synergies", n_synergies, minimum=1))
+        else:
+            synergies = synergy_basis
+        return SynergyGraspModel(synergies=synergies, space=space, prefit_synergies=synergy_basis is not None).fit(
             training.position, training.rotation, training.joints, progress=progress)
     return GMRGraspModel(space=space).fit(training.position, training.rotation, training.joints,
                                           joint_names=grasps.joint_names, progress=progress)

@@ -105,6 +105,8 @@ class SynergyGraspModel(_GraspModel):
     ----------
     synergies: the (unfitted) :class:`SynergyBasis` to fit, default ``SynergyBasis(n_synergies=3)``.
     space: the (unfitted) :class:`GraspableSpace` to fit, default ``GraspableSpace()`` (K by BIC).
+    prefit_synergies: ``synergies`` is already fitted (one basis over many objects' grasps of the hand) and is kept
+        as it is; only the graspable space is fitted.
 
     Attributes
     ----------
@@ -113,16 +115,26 @@ class SynergyGraspModel(_GraspModel):
 
     method = SYNERGY_METHOD
 
-    def __init__(self, synergies: SynergyBasis | None = None, space: GraspableSpace | None = None):
+    def __init__(self, synergies: SynergyBasis | None = None, space: GraspableSpace | None = None,
+                 prefit_synergies: bool = False):
         self.synergies = synergies
         self.space = space
+        self.prefit_synergies = prefit_synergies
 
     def fit(self, position: np.ndarray, rotation: np.ndarray, joints: np.ndarray, *,
             progress: ProgressCallback | None = None) -> SynergyGraspModel:
         """Learn from grasps: position (N, 3) [m], rotation (N, 3, 3), joints (N, nj) [rad]; returns ``self``.
         ``progress(done, total)`` is called after each mixture fitted (:meth:`GraspableSpace.fit`)."""
-        basis = SynergyBasis() if self.synergies is None else clone(self.synergies)
-        self.synergies_ = basis.fit(joints)
+        if self.prefit_synergies:
+            if getattr(self.synergies, "components_", None) is None:
+                raise InvalidParameterError("The 'synergies' parameter must be a fitted SynergyBasis with "
+                                            "prefit_synergies=True. Got an unfitted one.")
+            if np.shape(joints)[-1] != self.synergies.n_joints_:
+                raise InvalidParameterError(f"The grasps must have the basis's {self.synergies.n_joints_} joints. "
+                                            f"Got {np.shape(joints)[-1]} instead.")
+            self.synergies_ = self.synergies
+        else:
+            self.synergies_ = (SynergyBasis() if self.synergies is None else clone(self.synergies)).fit(joints)
         x = self.features(position, rotation, joints)
         names = synergy_feature_names(x.shape[1] - N_POSE_FEATURES)
         self.space_ = self._space_template().fit(x, feature_names=names, scale_groups=SCALE_GROUPS, progress=progress)

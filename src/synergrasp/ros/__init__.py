@@ -4,5 +4,6 @@
 * :mod:`~synergrasp.ros.messages`: our message types, built by genpy at run time.
 * :mod:`~synergrasp.ros.nodes`: the planner, arm controller, hand controller and sim nodes.
 * :mod:`~synergrasp.ros.experiment`: paper 1's experiment over the nodes.
+* :mod:`~synergrasp.ros.recorder`: a bag recorder that drops nothing.
 * :mod:`~synergrasp.ros.bags`: ROS 1 bags written for ROS 2 tools (rosbags).
 """
