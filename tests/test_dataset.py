@@ -120,6 +120,27 @@ def test_a_dataset_writes_a_shard_per_object_and_stage_and_an_index_that_re_runs
         build_dataset(entries[:1], tmp_path / "ds", DatasetSettings(hand="schunk_svh", trials=2), workers=1)
 
 
+def test_the_index_is_read_with_its_journal_whose_torn_last_line_is_left_out(tmp_path):
+    """A run appends finished rows to the journal and rewrites the index now and then: a reader sees both, a line
+    torn by a killed driver is skipped, and a rewrite empties the journal."""
+    from synergrasp.io.dataset_index import DatasetIndex, IndexRow, append_journal, journal_path, write_index
+
+    def row(key: str, status: str, grasps: int = 0) -> IndexRow:
+        return IndexRow(f"sphere:diameter=0.0{key}", key, "generate", "", status, grasps, grasps // 2, -1, 1.5, "ab")
+
+    path = index_path(tmp_path)
+    write_index(path, DatasetIndex("barrett", (row("5", "pending"), row("6", "pending")), "2026-12-18T00:00:00+00:00"))
+    append_journal(path, [row("6", "done", 40)])
+    append_journal(path, [row("7", "failed")])
+    with open(journal_path(path), "a") as journal:
+        journal.write('{"object": "sphere:diameter=0.05", "key": "5", "stage": "gen')  # the driver killed here
+    index = read_index(path)
+    assert index.rows == (row("5", "pending"), row("6", "done", 40), row("7", "failed"))
+    assert index.row("6", "generate").feasible == 20 and index.row("6", "validate") is None
+    write_index(path, index)
+    assert not journal_path(path).exists() and read_index(path) == index
+
+
 def test_an_interrupted_dataset_resumes_from_its_finished_chunks_and_equals_one_never_interrupted(tmp_path,
                                                                                                   monkeypatch):
     """Ctrl-C in the second chunk of the first object: the index says partial, its shard keeps chunk 1; the next

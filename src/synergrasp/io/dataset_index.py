@@ -1,4 +1,11 @@
-"""A dataset's index, ``DIR/index.h5``: one row per object and stage, rewritten whole (atomically) as shards finish.
+"""A dataset's index, ``DIR/index.h5``: one row per object and stage, with a journal of the rows that changed since
+it was last rewritten.
+
+The driver of a run appends each finished object's rows to ``DIR/index.journal`` (a JSON object per line, flushed
+to disk) and rewrites the index whole, atomically, at most every :data:`REWRITE_INTERVAL` seconds and at the end,
+then removes the journal: a rewrite of 10,000 rows takes about half a second, an append a fraction of a
+millisecond. :func:`read_index` applies the journal to the index, so a run under way, or one whose driver was
+killed, is read with every row it had written (a line torn by the kill is left out).
 
 HDF5 format ``synergrasp.dataset_index`` version 1; columns (datasets of equal length N):
 
@@ -18,9 +25,12 @@ Attributes: ``hand`` (the hand spec), ``created`` and ``updated`` (ISO 8601 UTC)
 
 from __future__ import annotations
 
+import json
 import os
-from dataclasses import astuple, dataclass, fields
+from collections.abc import Iterable
+from dataclasses import asdict, astuple, dataclass, fields
 from datetime import datetime, timezone
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +40,8 @@ from synergrasp.io._hdf5 import file_error, open_for_reading, open_for_writing, 
 INDEX_FORMAT = "synergrasp.dataset_index"
 INDEX_VERSION = 1
 STATUSES = ("pending", "partial", "done", "failed")
+REWRITE_INTERVAL = 10.0
+"""[s] at most between two whole rewrites of the index during a run (the journal holds the rows in between)."""
 
 
 @dataclass(frozen=True)
@@ -61,16 +73,29 @@ class DatasetIndex:
     rows: tuple[IndexRow, ...]
     created: str = ""
 
+    @cached_property
+    def _positions(self) -> dict[tuple[str, str], int]:
+        return {(row.key, row.stage): i for i, row in enumerate(self.rows)}
+
     def row(self, key: str, stage: str) -> IndexRow | None:
         """The row of object ``key``'s ``stage``, if there is one."""
-        return next((r for r in self.rows if r.key == key and r.stage == stage), None)
+        position = self._positions.get((key, stage))
+        return None if position is None else self.rows[position]
+
+    def with_rows(self, rows: Iterable[IndexRow]) -> DatasetIndex:
+        """This index with each of ``rows`` in place of the row of its object and stage (or added at the end)."""
+        merged, positions = list(self.rows), dict(self._positions)
+        for row in rows:
+            position = positions.setdefault((row.key, row.stage), len(merged))
+            if position == len(merged):
+                merged.append(row)
+            else:
+                merged[position] = row
+        return DatasetIndex(self.hand, tuple(merged), self.created)
 
     def with_row(self, row: IndexRow) -> DatasetIndex:
         """This index with ``row`` in place of the row of its object and stage (or added at the end)."""
-        rows = [r for r in self.rows if (r.key, r.stage) != (row.key, row.stage)]
-        position = next((i for i, r in enumerate(self.rows) if (r.key, r.stage) == (row.key, row.stage)), len(rows))
-        rows.insert(position, row)
-        return DatasetIndex(self.hand, tuple(rows), self.created)
+        return self.with_rows([row])
 
 
 def now_utc() -> str:
@@ -78,8 +103,38 @@ def now_utc() -> str:
     return datetime.now(timezone.utc).isoformat(timespec="seconds")
 
 
+def journal_path(path: str | os.PathLike[str]) -> Path:
+    """The journal of the index at ``path``."""
+    return Path(path).with_suffix(".journal")
+
+
+def append_journal(path: str | os.PathLike[str], rows: Iterable[IndexRow]) -> None:
+    """Append ``rows`` to the journal of the index at ``path`` (flushed to disk before returning)."""
+    with open(journal_path(path), "a", encoding="utf-8") as journal:
+        journal.write("".join(json.dumps(asdict(row)) + "\n" for row in rows))
+        journal.flush()
+        os.fsync(journal.fileno())
+
+
+def _journal_rows(path: Path) -> list[IndexRow]:
+    """The rows of the journal of the index at ``path`` (none if it has none; a torn or foreign line is left out)."""
+    try:
+        lines = journal_path(path).read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError):
+        return []
+    rows = []
+    for line in lines:
+        try:
+            row = IndexRow(**json.loads(line))
+        except (ValueError, TypeError):
+            continue
+        if row.status in STATUSES:
+            rows.append(row)
+    return rows
+
+
 def write_index(path: str | os.PathLike[str], index: DatasetIndex) -> None:
-    """Write ``index`` to ``path`` atomically."""
+    """Write ``index`` to ``path`` atomically, then remove its journal (whose rows it holds)."""
     columns = list(zip(*(astuple(row) for row in index.rows))) if index.rows else [()] * len(fields(IndexRow))
     with open_for_writing(path, INDEX_FORMAT, INDEX_VERSION) as handle:
         handle.attrs["hand"] = index.hand
@@ -91,10 +146,11 @@ def write_index(path: str | os.PathLike[str], index: DatasetIndex) -> None:
             else:
                 handle.create_dataset(field.name, data=np.array(values, dtype=np.int64 if field.name in _INTEGER
                                                                 else np.float64))
+    journal_path(path).unlink(missing_ok=True)
 
 
 def read_index(path: str | os.PathLike[str]) -> DatasetIndex:
-    """The index at ``path``.
+    """The index at ``path``, with the rows of its journal.
 
     Raises:
         FileFormatError: not an index file, or a column missing, of another length or with an unknown status.
@@ -119,7 +175,8 @@ def read_index(path: str | os.PathLike[str]) -> DatasetIndex:
         bad = next((r.status for r in rows if r.status not in STATUSES), None)
         if bad is not None:
             raise file_error(path, f"unknown status {bad!r}")
-        return DatasetIndex(hand, rows, str(handle.attrs.get("created", "")))
+        created = str(handle.attrs.get("created", ""))
+    return DatasetIndex(hand, rows, created).with_rows(_journal_rows(Path(path)))
 
 
 def index_path(folder: str | os.PathLike[str]) -> Path:

@@ -37,7 +37,8 @@ from synergrasp.generate.engine import DEFAULT_RESTARTS
 from synergrasp.generate.trials import DEFAULT_POSITIONS
 from synergrasp.graspable.paper import PAPER_SYNERGIES, PAPER_TRIALS
 from synergrasp.io import GraspWriter, read_grasps, write_grasps
-from synergrasp.io.dataset_index import DatasetIndex, IndexRow, index_path, now_utc, read_index, write_index
+from synergrasp.io.dataset_index import (REWRITE_INTERVAL, DatasetIndex, IndexRow, append_journal, index_path, now_utc,
+                                         read_index, write_index)
 from synergrasp.objects.collection import ObjectEntry
 from synergrasp.parallel import ray_address, run_ray_tasks, run_tasks
 from synergrasp.pipeline.ledger import step_key
@@ -300,9 +301,9 @@ def _synthesize(worker: _Worker, task: _ObjectTask, obj, path: Path) -> tuple[in
 _STAGE_RUNNERS = {"generate": _generate, "validate": _validate, "learn": _learn, "synthesize": _synthesize}
 
 
-def _kept(index: DatasetIndex | None, folder: Path, entry: ObjectEntry, stage: str, key: str) -> IndexRow | None:
-    """The index row of a finished shard that is still what the stage would make, or None."""
-    row = None if index is None else index.row(entry.key, stage)
+def _kept(row: IndexRow | None, folder: Path, key: str) -> IndexRow | None:
+    """``row`` (a stage's row in the index, if any) if its shard is finished and still what the stage would make
+    with settings hash ``key``, else None."""
     if row is None or row.status != "done" or row.settings != key or not (folder / row.file).is_file():
         return None
     return row
@@ -330,17 +331,36 @@ class _Run:
     def __init__(self, folder: Path, settings: DatasetSettings, index: DatasetIndex, *, workers: int,
                  ray: str | None, progress: Callable[[int, int], None] | None,
                  report: Callable[[IndexRow], None] | None):
-        self.folder, self.settings, self.index = folder, settings, index
+        self.folder, self.settings, self.hand, self.created = folder, settings, index.hand, index.created
+        self._rows = {(row.key, row.stage): row for row in index.rows}  # a dict keeps the index's order
         self.workers, self.ray, self.progress, self.report = workers, ray, progress, report
         self.ran = self.kept = self.failed = 0
         self.objects_done = self.objects_total = 0
         self.interrupted = False
+        self._written = time.monotonic()
 
     def put(self, rows: Sequence[IndexRow]) -> None:
-        """Put ``rows`` in the index (and write it)."""
+        """Put ``rows`` in the index: in its journal at once, the whole index rewritten at most every
+        :data:`~synergrasp.io.dataset_index.REWRITE_INTERVAL` seconds (and by :meth:`save`)."""
         for row in rows:
-            self.index = self.index.with_row(row)
+            self._rows[(row.key, row.stage)] = row
+        append_journal(index_path(self.folder), rows)
+        if time.monotonic() - self._written > REWRITE_INTERVAL:
+            self.save()
+
+    def row(self, key: str, stage: str) -> IndexRow | None:
+        """The row of object ``key``'s ``stage``, if there is one."""
+        return self._rows.get((key, stage))
+
+    @property
+    def index(self) -> DatasetIndex:
+        """The index as it stands."""
+        return DatasetIndex(self.hand, tuple(self._rows.values()), self.created)
+
+    def save(self) -> None:
+        """Rewrite the whole index (its journal is then empty)."""
         write_index(index_path(self.folder), self.index)
+        self._written = time.monotonic()
 
     def run(self, tasks: list[_ObjectTask]) -> None:
         """Run ``tasks``, putting each object's rows in the index as it finishes; on Ctrl-C the objects under way
@@ -371,7 +391,7 @@ class _Run:
         except KeyboardInterrupt:
             self.interrupted = True
             self.put([_waiting(self.folder, task.entry, stage, task.keys[stage]) for task in tasks
-                      for stage in task.stages if self.index.row(task.entry.key, stage).status == "pending"])
+                      for stage in task.stages if self.row(task.entry.key, stage).status == "pending"])
             raise
 
     def result(self) -> DatasetResult:
@@ -415,23 +435,22 @@ def build_dataset(entries: Sequence[ObjectEntry], folder: str | os.PathLike[str]
     folder.mkdir(parents=True, exist_ok=True)
     previous = _open_index(folder, settings.hand)
     first = tuple(stage for stage in settings.stages if stage not in LEARN_STAGES)
-    index = DatasetIndex(settings.hand, (), previous.created if previous is not None else now_utc())
-    tasks, kept = [], 0
+    rows, tasks, kept = [], [], 0
     for entry in entries:
         keys, todo = settings.keys(entry), []
         for stage in first:
-            row = None if todo else _kept(previous, folder, entry, stage, keys[stage])
+            row = None if todo or previous is None else _kept(previous.row(entry.key, stage), folder, keys[stage])
             if row is None:
                 todo.append(stage)
                 row = _waiting(folder, entry, stage, keys[stage])
             else:
                 kept += 1
-            index = index.with_row(row)
+            rows.append(row)
         for stage in settings.stages[len(first):]:  # decided once the basis is known (learn_dataset)
-            row = None if previous is None else previous.row(entry.key, stage)
-            index = index.with_row(row or _pending(entry, stage))
+            rows.append((None if previous is None else previous.row(entry.key, stage)) or _pending(entry, stage))
         if todo:
             tasks.append(_ObjectTask(entry, tuple(todo), keys))
+    index = DatasetIndex(settings.hand, tuple(rows), previous.created if previous is not None else now_utc())
     write_index(index_path(folder), index)
     run = _Run(folder, settings, index, workers=workers, ray=ray, progress=progress, report=report)
     run.kept = kept
@@ -441,6 +460,8 @@ def build_dataset(entries: Sequence[ObjectEntry], folder: str | os.PathLike[str]
             _learn_objects(run, list(entries), settings.stages[len(first):])
     except KeyboardInterrupt:
         pass
+    finally:
+        run.save()
     return run.result()
 
 
@@ -472,6 +493,8 @@ def learn_dataset(folder: str | os.PathLike[str], learning: LearnSettings = Lear
         _learn_objects(run, entries, tuple(stages))
     except KeyboardInterrupt:
         pass
+    finally:
+        run.save()
     return run.result()
 
 
@@ -483,7 +506,7 @@ def _learn_objects(run: _Run, entries: Sequence[ObjectEntry], stages: tuple[str,
     learning = run.settings.learning
     sources, joints, failures = [], [], []
     for entry in entries:
-        validated = run.index.row(entry.key, "validate")
+        validated = run.row(entry.key, "validate")
         if validated is None or validated.status != "done":
             continue
         try:
@@ -500,7 +523,7 @@ def _learn_objects(run: _Run, entries: Sequence[ObjectEntry], stages: tuple[str,
     for entry, validated in sources:
         keys, todo = learning.keys(basis_key, validated), []
         for stage in stages:
-            if todo or _kept(run.index, run.folder, entry, stage, keys[stage]) is None:
+            if todo or _kept(run.row(entry.key, stage), run.folder, keys[stage]) is None:
                 todo.append(stage)
             else:
                 run.kept += 1
@@ -510,6 +533,6 @@ def _learn_objects(run: _Run, entries: Sequence[ObjectEntry], stages: tuple[str,
     pending = []
     for task in tasks:
         pending += [_pending(task.entry, stage, task.keys[stage]) for stage in task.stages]
-        pending += [_pending(task.entry, stage) for stage in later if run.index.row(task.entry.key, stage)]
+        pending += [_pending(task.entry, stage) for stage in later if run.row(task.entry.key, stage)]
     run.put(failures + pending)
     run.run(tasks)
