@@ -14,6 +14,7 @@ nothing, on the same cluster.
 from __future__ import annotations
 
 import argparse
+import resource
 import signal
 import socket
 import subprocess
@@ -52,6 +53,12 @@ def _peak_memory_mb(pid: int) -> float:
     return float("nan")
 
 
+def _cpu_seconds() -> float:
+    """User + system CPU time [s] of this process and its finished children."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
 def _nothing(state: object) -> None:
     return None
 
@@ -71,13 +78,16 @@ def main() -> None:
     settings = DatasetSettings(hand="barrett", trials=args.trials, stages=("generate",))
     root = Path(tempfile.mkdtemp(prefix="bench_dataset_"))
     rows, memory_mb = [], 0.0
+    cpu = {}
     for workers in (1, 2):
-        start = time.perf_counter()
+        start, used = time.perf_counter(), _cpu_seconds()
         result = build_dataset(entries, root / f"local{workers}", settings, workers=workers)
-        rows.append((f"{workers} local worker{'s' if workers > 1 else ''}", time.perf_counter() - start, result))
+        name = f"{workers} local worker{'s' if workers > 1 else ''}"
+        rows.append((name, time.perf_counter() - start, result))
         if workers > 1:
             memory_mb = max(_peak_memory_mb(pid) for pid in parallel._POOL["pool"]._processes)
-        close_workers()
+        close_workers()  # the pool's processes end: their CPU time is counted
+        cpu[name] = _cpu_seconds() - used
     port = _free_port()
     ray = Path(sys.executable).parent / "ray"
     head = subprocess.Popen([str(ray), "start", "--head", "--block", "--node-ip-address", "127.0.0.1", "--port",
@@ -104,10 +114,11 @@ def main() -> None:
                 np.testing.assert_array_equal(other[column], value, err_msg=f"{name} {entry.spec} {column}")
     grasps = sum(r.grasps for r in rows[0][2].index.rows)
     print(f"{len(entries)} objects x {args.trials} trials ({grasps} grasps), generate, barrett; shards equal in all")
-    print("| run | wall time [s] | grasps per second | against 1 worker |")
-    print("| --- | --- | --- | --- |")
+    print("| run | wall time [s] | CPU time [s] | grasps per second | against 1 worker |")
+    print("| --- | --- | --- | --- | --- |")
     for name, seconds, _ in rows:
-        print(f"| {name} | {seconds:.1f} | {grasps / seconds:.2f} | {rows[0][1] / seconds:.2f}x |")
+        used = f"{cpu[name]:.1f}" if name in cpu else ""
+        print(f"| {name} | {seconds:.1f} | {used} | {grasps / seconds:.2f} | {rows[0][1] / seconds:.2f}x |")
     print(f"Ray overhead per task (200 empty tasks, 2 CPUs): {per_task * 1e3:.2f} ms; peak memory of a local worker "
           f"process: {memory_mb:.0f} MB")
 

@@ -129,9 +129,11 @@ def test_the_recorder_keeps_every_message_of_a_publisher_faster_than_it_and_clos
     bag, count = tmp_path / "fast.bag", 10_000
     with Master():
         recorder = start_recorder(bag, ["/joint_states", "/robot1/synergrasp/state"], wait=False)
-        assert partial_path(bag).exists() and not bag.exists()
-        subprocess.run([sys.executable, "-c", _PUBLISHER, str(count)], check=True, timeout=300)
-        stop_recorder(recorder)
+        try:
+            assert partial_path(bag).exists() and not bag.exists()
+            subprocess.run([sys.executable, "-c", _PUBLISHER, str(count)], check=True, timeout=300)
+        finally:
+            stop_recorder(recorder)
     assert recorder.returncode == 0 and recorder.stdout.read().decode().strip() == f"{bag}: {2 * count} messages"
     assert bag.exists() and not partial_path(bag).exists()
     import rosbag
@@ -225,7 +227,7 @@ def test_roslaunch_starts_the_written_package_s_nodes_in_a_robot_namespace(tmp_p
 
 
 @pytest.mark.slow
-def test_the_experiment_over_ros_gives_the_in_process_outcomes_grasp_by_grasp(tmp_path, model_file, monkeypatch):
+def test_the_experiment_over_ros_gives_the_in_process_outcomes_grasp_by_grasp(model_file, monkeypatch):
     """Paper 1's ten grasps (twenty runs) through a real master, the planner and two robots' nodes as processes, in
     lock step: every outcome equals ``run_experiment``'s, the physics to the bit (the palm's angle error to
     1e-9 rad: the palm pose travels as a quaternion)."""
@@ -236,7 +238,7 @@ def test_the_experiment_over_ros_gives_the_in_process_outcomes_grasp_by_grasp(tm
 
     monkeypatch.delenv("ROS_MASTER_URI", raising=False)
     expected = run_experiment(read_mnn(model_file), PAPER1_GRASPS, workers=2)
-    over_ros, runs = run_ros_experiment(model_file, PAPER1_GRASPS, bag=tmp_path / "experiment.bag", robots=2)
+    over_ros, runs = run_ros_experiment(model_file, PAPER1_GRASPS, robots=2)
     assert len(runs) == 20 and all(run.steps > 1000 for run in runs)
     assert len(over_ros.grasps) == len(expected.grasps) == 10
     for ours, theirs in zip(over_ros.grasps, expected.grasps):
@@ -246,14 +248,28 @@ def test_the_experiment_over_ros_gives_the_in_process_outcomes_grasp_by_grasp(tm
         assert (ours.object_rise, ours.object_rise_without_correction, ours.palm_error_m) == (
             theirs.object_rise, theirs.object_rise_without_correction, theirs.palm_error_m)
         assert ours.palm_error_rad == pytest.approx(theirs.palm_error_rad, abs=1e-9)
+
+
+@pytest.mark.slow
+def test_a_recorded_grasp_has_every_message_of_its_runs_in_the_bag(tmp_path, model_file, monkeypatch):
+    """One grasp (two runs) over one robot with ``--bag``: every run's outcome, and a state, joint state and clock
+    tick per step and an arm command per step but the last, are in the bag (the ten grasps were recorded so too,
+    dropping nothing, in 12.6 min instead of 9.6: the recording is tested here alone to keep CI short)."""
+    _ros_or_skip()
     import rosbag
 
-    with rosbag.Bag(str(tmp_path / "experiment.bag")) as recorded:  # every message of every run
-        outcomes = [message for _, message, _ in recorded.read_messages(
-            topics=["/robot1/synergrasp/arm/outcome", "/robot2/synergrasp/arm/outcome"])]
-        counts = {name: recorded.get_message_count([f"/robot1/{name}", f"/robot2/{name}"])
-                  for name in ("synergrasp/state", "joint_states", "clock", "synergrasp/arm/command")}
+    from synergrasp.experiment import PAPER1_GRASPS
+    from synergrasp.ros.experiment import run_ros_experiment
+
+    monkeypatch.delenv("ROS_MASTER_URI", raising=False)
+    _, runs = run_ros_experiment(model_file, PAPER1_GRASPS[:1], bag=tmp_path / "experiment.bag")
+    with rosbag.Bag(str(tmp_path / "experiment.bag")) as recorded:
+        outcomes = [message for _, message, _ in recorded.read_messages(topics=["/synergrasp/arm/outcome"])]
+        counts = {name: recorded.get_message_count([name]) for name in (
+            "/synergrasp/state", "/joint_states", "/clock", "/synergrasp/arm/command", "/synergrasp/run",
+            "/synergrasp/grasp_request", "/synergrasp/grasp_plan")}
     assert [o.last_step for o in sorted(outcomes, key=lambda o: o.run)] == [run.steps for run in runs]
     states = sum(run.steps + 1 for run in runs)  # a state per step and one for the step the outcome answers
-    assert counts == {"synergrasp/state": states, "joint_states": states, "clock": states,
-                      "synergrasp/arm/command": states - len(runs)}
+    assert counts == {"/synergrasp/state": states, "/joint_states": states, "/clock": states,
+                      "/synergrasp/arm/command": states - len(runs), "/synergrasp/run": 2,
+                      "/synergrasp/grasp_request": 1, "/synergrasp/grasp_plan": 1}
