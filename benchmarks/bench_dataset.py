@@ -14,6 +14,7 @@ nothing, on the same cluster.
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import signal
 import socket
@@ -53,10 +54,13 @@ def _peak_memory_mb(pid: int) -> float:
     return float("nan")
 
 
-def _cpu_seconds() -> float:
-    """User + system CPU time [s] of this process and its finished children."""
-    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+def _cpu_seconds(pids: list[int] = ()) -> float:
+    """User + system CPU time [s] of this process and of the live processes ``pids`` (``/proc/PID/stat``)."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    ticks = os.sysconf("SC_CLK_TCK")
+    others = sum(sum(int(v) for v in Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[11:13])
+                 for pid in pids)
+    return own.ru_utime + own.ru_stime + others / ticks
 
 
 def _nothing(state: object) -> None:
@@ -84,10 +88,11 @@ def main() -> None:
         result = build_dataset(entries, root / f"local{workers}", settings, workers=workers)
         name = f"{workers} local worker{'s' if workers > 1 else ''}"
         rows.append((name, time.perf_counter() - start, result))
+        pids = list(parallel._POOL["pool"]._processes) if workers > 1 else []
+        cpu[name] = _cpu_seconds(pids) - used
         if workers > 1:
-            memory_mb = max(_peak_memory_mb(pid) for pid in parallel._POOL["pool"]._processes)
-        close_workers()  # the pool's processes end: their CPU time is counted
-        cpu[name] = _cpu_seconds() - used
+            memory_mb = max(_peak_memory_mb(pid) for pid in pids)
+        close_workers()
     port = _free_port()
     ray = Path(sys.executable).parent / "ray"
     head = subprocess.Popen([str(ray), "start", "--head", "--block", "--node-ip-address", "127.0.0.1", "--port",
