@@ -10,6 +10,7 @@ import threading
 from collections.abc import Sequence
 
 from synergrasp import __version__
+from synergrasp.cli.arguments import check_arguments
 from synergrasp.errors import InvalidParameterError, SynergraspError
 
 EXIT_OK = 0
@@ -81,6 +82,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     previous = _interrupt_on_terminate()
     try:
         _fold_sidecar(args)
+        check_arguments(args)
         return int(args.handler(args) or EXIT_OK)
     except SynergraspError as error:
         print(f"synergrasp {args.command}: error: {error}", file=sys.stderr)

@@ -55,7 +55,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     package.add_argument("folder", help="an existing folder (e.g. a folder on ROS_PACKAGE_PATH)")
     package.set_defaults(handler=run_package)
     export = commands.add_parser("export", help="a ROS 1 bag as a ROS 2 bag or an MCAP file (rosbags)")
-    export.add_argument("bag", help="ROS 1 bag")
+    export.add_argument("source", metavar="BAG", help="ROS 1 bag")
     export.add_argument("--to", choices=("ros2", "mcap"), required=True)
     export.add_argument("--out", required=True, help="the ROS 2 bag folder, or the .mcap file")
     export.set_defaults(handler=run_export)
@@ -90,7 +90,7 @@ def run_experiment(args: argparse.Namespace) -> int:
 def run_export(args: argparse.Namespace) -> int:
     from synergrasp.ros.bags import export_bag
 
-    count = export_bag(args.bag, args.out, args.to)
+    count = export_bag(args.source, args.out, args.to)
     print(f"{args.out}: {count} messages")
     return 0
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from synergrasp._validation import check_int
 from synergrasp.atomic import atomic_path
 from synergrasp.errors import SynergraspError
 from synergrasp.objects.base import GraspObject
@@ -43,9 +44,18 @@ def frame_camera(model: mujoco.MjModel, data: mujoco.MjData, *, azimuth: float =
     return camera
 
 
+MAX_IMAGE_SIZE = 8192
+"""[px] the largest image side rendered (an 8192 x 8192 RGB image is 200 MB)."""
+
+
 def offscreen_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
-    """MuJoCo's offscreen renderer of ``model`` at ``width`` x ``height`` [px] (:class:`RenderError` without a GL
-    context); the caller closes it."""
+    """MuJoCo's offscreen renderer of ``model`` at ``width`` x ``height`` [px], each in [1, :data:`MAX_IMAGE_SIZE`]
+    (the model's offscreen buffer is grown to fit; :class:`RenderError` without a GL context); the caller closes
+    it."""
+    width = check_int("width", width, minimum=1, maximum=MAX_IMAGE_SIZE)
+    height = check_int("height", height, minimum=1, maximum=MAX_IMAGE_SIZE)
+    model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), width)
+    model.vis.global_.offheight = max(int(model.vis.global_.offheight), height)
     try:
         return mujoco.Renderer(model, height=height, width=width)
     except Exception as error:  # MuJoCo raises plain exceptions from the GL layer

@@ -1,0 +1,60 @@
+"""Checks of every command's parsed arguments, once per kind, before any work: numbers that are not finite, seeds
+outside what NumPy and HDF5 store, and an output that would overwrite one of the command's inputs.
+
+The options that name a file or folder a command writes are :data:`OUTPUT_OPTIONS`; every other argument naming an
+existing file or folder is an input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from collections.abc import Iterator
+
+from synergrasp.errors import InvalidParameterError
+
+OUTPUT_OPTIONS = ("out", "figure", "bag")
+"""The ``args`` attributes that name what a command writes."""
+SEED_LIMIT = 2**63
+"""Seeds are integers in [0, SEED_LIMIT): NumPy takes any, an HDF5 attribute an int64."""
+
+
+def _option(name: str) -> str:
+    return f"--{name.replace('_', '-')}"
+
+
+def _values(value: object) -> Iterator[object]:
+    if isinstance(value, (list, tuple)):
+        yield from value
+    else:
+        yield value
+
+
+def _same_file(first: str, second: str) -> bool:
+    try:
+        return os.path.samefile(first, second)
+    except OSError:
+        return False
+
+
+def check_arguments(args: argparse.Namespace) -> None:
+    """Raise :class:`InvalidParameterError` (one line) for the first bad argument of ``args``."""
+    given = {name: value for name, value in vars(args).items() if value is not None and not callable(value)}
+    for name, value in given.items():
+        for item in _values(value):
+            if isinstance(item, float) and not math.isfinite(item):
+                raise InvalidParameterError(f"The '{_option(name)}' option must be a finite number. Got {item}.")
+            if (name == "seed" or name.endswith("_seed")) and isinstance(item, int) and not 0 <= item < SEED_LIMIT:
+                raise InvalidParameterError(f"The '{_option(name)}' option must be an integer in [0, 2^63). "
+                                            f"Got {item}.")
+    inputs = [(name, item) for name, value in given.items() if name not in OUTPUT_OPTIONS
+              for item in _values(value) if isinstance(item, str) and os.path.exists(item)]
+    for output in OUTPUT_OPTIONS:
+        path = given.get(output)
+        if not isinstance(path, str):
+            continue
+        for name, item in inputs:
+            if _same_file(path, item):
+                raise InvalidParameterError(f"The '{_option(output)}' path {path!r} is also an input of the command "
+                                            f"({name}); write the output elsewhere (an input is never overwritten).")

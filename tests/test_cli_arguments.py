@@ -1,0 +1,56 @@
+"""Bad arguments refused before any work, in one line with exit 2: an output that is one of the command's inputs
+(the input left as it was), numbers that are not finite, seeds beyond what a file stores, image sizes."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from synergrasp.cli import main
+
+
+def _refused(capsys, arguments: list[str], message: str) -> None:
+    assert main(arguments) == 2
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and message in error, error
+
+
+@pytest.mark.parametrize("command", [
+    ["learn", "{input}", "--out", "{output}"],
+    ["synthesize", "{input}", "--out", "{output}"],
+    ["mnn", "train", "{input}", "--out", "{output}"],
+    ["mnn", "evaluate", "{input}", "--figure", "{output}"],
+    ["validate", "{input}", "--out", "{output}"],
+    ["ros", "export", "{input}", "--to", "ros2", "--out", "{output}"],
+])
+def test_an_output_that_is_an_input_is_refused_and_the_input_is_left_as_it_was(tmp_path, capsys, command):
+    source = tmp_path / "input.h5"
+    source.write_bytes(b"the user's only copy")
+    os.symlink(source, tmp_path / "link.h5")
+    for output in (str(source), str(tmp_path / "link.h5"), f"{tmp_path}/./input.h5"):  # however it is spelled
+        arguments = [part.format(input=source, output=output) for part in command]
+        _refused(capsys, arguments, "is also an input of the command")
+    assert source.read_bytes() == b"the user's only copy"
+
+
+def test_numbers_that_are_not_finite_and_seeds_beyond_64_bits_are_refused(tmp_path, capsys):
+    out = tmp_path / "hand.png"
+    for option, value in (("--azimuth", "nan"), ("--elevation", "inf"), ("--joints", "-inf")):
+        _refused(capsys, ["render", "--hand", "barrett", f"{option}={value}", "--out", str(out)],
+                 f"The '{option}' option must be a finite number")
+    _refused(capsys, ["generate", "--seed", str(2**70), "--out", str(tmp_path / "g.h5")], "[0, 2^63)")
+    _refused(capsys, ["learn", str(out), "--seed", "-1", "--out", str(tmp_path / "m.h5")], "[0, 2^63)")
+    assert not out.exists() and not (tmp_path / "g.h5").exists()
+
+
+def test_an_image_size_outside_what_is_rendered_is_refused_and_a_large_one_is_drawn(tmp_path, capsys):
+    for width in ("0", "-5", "9000"):
+        _refused(capsys, ["render", "--hand", "barrett", "--width", width, "--out", str(tmp_path / "x.png")],
+                 f"The 'width' parameter must be an integer in [1, 8192]. Got {width}")
+    assert not (tmp_path / "x.png").exists()
+    from PIL import Image
+
+    assert main(["render", "--hand", "barrett", "--width", "1500", "--height", "40",
+                 "--out", str(tmp_path / "wide.png")]) == 0  # wider than the model's offscreen buffer
+    assert Image.open(tmp_path / "wide.png").size == (1500, 40)
