@@ -249,6 +249,27 @@ def test_the_learn_stages_fit_one_basis_over_all_objects_and_a_graspable_space_p
         assert message in error and "\n" not in error
 
 
+def test_an_object_of_many_trials_is_generated_by_part_tasks_into_the_same_shard(tmp_path, monkeypatch):
+    """330 trials (three chunks) in part tasks of one chunk each over two workers: the generate shard equals one
+    task's trial by trial, the parts are gone and the index agrees."""
+    from synergrasp.pipeline import dataset
+
+    entries = [ObjectEntry("sphere:diameter=0.07", 330)]
+    settings = DatasetSettings(hand="barrett", positions=3, restarts=0, stages=("generate",))
+    monkeypatch.setattr(dataset, "PART_CHUNKS", 1)
+    assert len(dataset._parts(settings, entries[0])) == 3
+    parts = build_dataset(entries, tmp_path / "parts", settings, workers=2)
+    monkeypatch.setattr(dataset, "PART_CHUNKS", 100)
+    whole = build_dataset(entries, tmp_path / "whole", settings, workers=1)
+    assert [(r.stage, r.status, r.grasps, r.feasible, r.held, r.settings) for r in parts.index.rows] == [
+        (r.stage, r.status, r.grasps, r.feasible, r.held, r.settings) for r in whole.index.rows]
+    assert parts.index.row(entries[0].key, "generate").grasps == 330
+    assert not list((tmp_path / "parts").rglob("*.part*.h5"))
+    ours = read_grasps(shard_path(tmp_path / "parts", entries[0], "generate")).columns()
+    for column, value in read_grasps(shard_path(tmp_path / "whole", entries[0], "generate")).columns().items():
+        np.testing.assert_array_equal(ours[column], value, err_msg=column)
+
+
 def test_the_command_builds_shows_and_refuses_in_one_line(tmp_path, capsys):
     out = tmp_path / "ds"
     assert main(["dataset", "sphere:diameter=0.07", "--out", str(out), "--trials", "2", "--positions", "1",

@@ -16,7 +16,7 @@ the chunks those rows do not cover.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 
@@ -112,6 +112,11 @@ def _rows(hand: RobotModel, hand_name: str, object_name: str, columns: dict[str,
                                              attrs=attrs, extra={TRIAL_COLUMN: trial}, **columns))
 
 
+def chunk_count(positions: int, orientations: int) -> int:
+    """The number of chunks of :func:`generate_grasps`' ``positions x orientations`` trials."""
+    return -(-positions * orientations // CHUNK_SIZE)
+
+
 def _resumed_chunks(resume: GraspSet | None, chunks: list[np.ndarray], settings: dict
                     ) -> tuple[set[int], GraspSet | None]:
     """Which of ``chunks`` (their trial numbers) the rows ``resume`` cover whole, and those rows; ``resume`` must
@@ -148,6 +153,7 @@ def generate_grasps(
     hand_name: str | None = None,
     object_name: str | None = None,
     resume: GraspSet | None = None,
+    chunks: Sequence[int] | None = None,
 ) -> GraspSet:
     """Generate a grasp dataset: ``positions x orientations`` optimization trials, each checked exactly.
 
@@ -167,6 +173,9 @@ def generate_grasps(
         hand_name, object_name: names for the file attributes (default: as given / the object's type).
         resume: the rows an interrupted run of the same settings kept (read back from its file): the chunks they
             cover whole are not solved again, and they are part of the result (not given to ``checkpoint``).
+        chunks: solve only these chunks (numbered from 0; chunk k holds trials ``k * CHUNK_SIZE`` up to the next
+            chunk's, see :func:`chunk_count`) and leave the others out of the result, as a dataset's part tasks
+            do; default all. A chunk's rows are the same whichever chunks are solved with it.
 
     Returns:
         :class:`GraspSet` with one row per finished trial in trial order (position-major), every row (feasible or
@@ -199,8 +208,10 @@ def generate_grasps(
         "restarts": restarts,
         "generator": "synergrasp.generate (approach, close, batched Levenberg-Marquardt polish)",
     }
-    chunks = [np.arange(s, min(s + CHUNK_SIZE, total)) for s in range(0, total, CHUNK_SIZE)]
-    covered, resumed = _resumed_chunks(resume, chunks, attrs)
+    chunked = [np.arange(s, min(s + CHUNK_SIZE, total)) for s in range(0, total, CHUNK_SIZE)]
+    wanted = set(range(len(chunked))) if chunks is None else {check_int("chunk", k, minimum=0,
+                                                                         maximum=len(chunked) - 1) for k in chunks}
+    covered, resumed = _resumed_chunks(resume, chunked, attrs)
     finished: list[tuple[np.ndarray, dict[str, np.ndarray]]] = []
     if resumed is not None:
         finished.append((np.sort(resumed.extra[TRIAL_COLUMN]), _columns(resumed, _solve_chunk_empty(model))))
@@ -217,7 +228,7 @@ def generate_grasps(
             progress(done, total)
 
     try:
-        todo = [(trials_of,) for k, trials_of in enumerate(chunks) if k not in covered]
+        todo = [(trials_of,) for k, trials_of in enumerate(chunked) if k in wanted and k not in covered]
         run_tasks(_solve_chunk, todo, workers=workers, setup_args=(problem, target, trials, iterations, restarts),
                   on_result=collect)
     except KeyboardInterrupt:
