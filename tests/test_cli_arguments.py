@@ -54,3 +54,13 @@ def test_an_image_size_outside_what_is_rendered_is_refused_and_a_large_one_is_dr
     assert main(["render", "--hand", "barrett", "--width", "1500", "--height", "40",
                  "--out", str(tmp_path / "wide.png")]) == 0  # wider than the model's offscreen buffer
     assert Image.open(tmp_path / "wide.png").size == (1500, 40)
+
+
+@pytest.mark.parametrize("command", [["objects", "--export", "{spec}", "--out", "{out}"],
+                                     ["generate", "--object", "{spec}", "--out", "{out}"],
+                                     ["reach", "{out}", "--object", "{spec}", "--grasp", "power"]])
+def test_an_object_larger_than_a_hand_grasps_is_refused_before_any_work(tmp_path, capsys, command):
+    out = tmp_path / "out.h5"
+    for spec in ("sphere:diameter=1e300", "cylinder:diameter=0.05,height=11", "box:length=0.00001"):
+        _refused(capsys, [part.format(spec=spec, out=out) for part in command], "m (an object a hand grasps)")
+    assert not out.exists()

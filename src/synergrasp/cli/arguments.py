@@ -14,7 +14,7 @@ from collections.abc import Iterator
 
 from synergrasp.errors import InvalidParameterError
 
-OUTPUT_OPTIONS = ("out", "figure", "bag")
+OUTPUT_OPTIONS = ("out", "figure", "bag", "render")
 """The ``args`` attributes that name what a command writes."""
 SEED_LIMIT = 2**63
 """Seeds are integers in [0, SEED_LIMIT): NumPy takes any, an HDF5 attribute an int64."""

@@ -72,10 +72,16 @@ PAPER1_FAMILIES: dict[str, dict[str, ParameterRange]] = {name: dict(f.paper1_ran
 across, and boxes 8.5-12 cm long (the paper gives no range for the boxes' other sides)."""
 
 
+MIN_SIZE = 1e-4
+"""[m] the smallest dimension of a parametric object (a tenth of a millimetre)."""
+MAX_SIZE = 10.0
+"""[m] the largest dimension of a parametric object: nothing larger is an object a hand grasps."""
+
+
 def parse_spec(spec: str) -> GraspObject:
     """The object of a spec ``family`` or ``family:key=value,key=value`` (values in metres; missing keys take the
     family's defaults). Raises NotFoundError for an unknown family, InvalidParameterError for an unknown key, a
-    repeated key or a value that is not a positive finite number."""
+    repeated key or a value that is not a number in [:data:`MIN_SIZE`, :data:`MAX_SIZE`]."""
     family_name, _, body = spec.partition(":")
     family_name = family_name.strip()
     if family_name not in FAMILIES:
@@ -98,5 +104,8 @@ def parse_spec(spec: str) -> GraspObject:
             raise InvalidParameterError(
                 f"value of {key!r} in object spec {spec!r} must be a positive number in metres; got {text!r}"
             )
+        if not MIN_SIZE <= number <= MAX_SIZE:
+            raise InvalidParameterError(f"value of {key!r} in object spec {spec!r} must be in [{MIN_SIZE:g}, "
+                                        f"{MAX_SIZE:g}] m (an object a hand grasps); got {text!r}")
         values[key] = number
     return family.build(**{**family.defaults, **values})
