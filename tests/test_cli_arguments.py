@@ -64,3 +64,23 @@ def test_an_object_larger_than_a_hand_grasps_is_refused_before_any_work(tmp_path
     for spec in ("sphere:diameter=1e300", "cylinder:diameter=0.05,height=11", "box:length=0.00001"):
         _refused(capsys, [part.format(spec=spec, out=out) for part in command], "m (an object a hand grasps)")
     assert not out.exists()
+
+
+def test_an_arm_given_as_the_hand_of_a_generation_is_refused_in_one_line(tmp_path, capsys):
+    _refused(capsys, ["generate", "--hand", "kuka_lwr4", "--positions", "1", "--orientations", "1",
+                      "--out", str(tmp_path / "g.h5")], "'kuka_lwr4' is not a hand to grasp with: it has no palm site")
+    assert not (tmp_path / "g.h5").exists()
+
+
+def test_counts_whose_arrays_would_not_fit_in_memory_are_refused_before_anything_is_allocated(tmp_path, capsys):
+    from synergrasp.ensemble.grasp_networks import train_grasp_networks
+    from synergrasp.errors import InvalidParameterError
+    from synergrasp.graspable.synthesis_run import synthesize_grasps
+
+    for option in ("--positions", "--orientations"):
+        _refused(capsys, ["generate", option, "100000000000", "--out", str(tmp_path / "g.h5")], "GiB; this machine")
+    assert not (tmp_path / "g.h5").exists()
+    with pytest.raises(InvalidParameterError, match="'n_trials' parameter asks for 1000000000000 items"):
+        synthesize_grasps(None, None, None, hand_name="barrett", object_name="sphere", n_trials=10**12)
+    with pytest.raises(InvalidParameterError, match="'n_networks' parameter asks for 1000000000 items"):
+        train_grasp_networks(None, None, 10**9)

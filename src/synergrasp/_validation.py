@@ -62,6 +62,21 @@ def check_int(name: str, value: object, *, minimum: int | None = None, maximum: 
     return number
 
 
+def machine_memory() -> int:
+    """[bytes] this machine's physical memory."""
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def check_fits_in_memory(name: str, count: int, bytes_each: int) -> int:
+    """Return ``count`` if ``count`` items of about ``bytes_each`` bytes fit in this machine's memory, else raise
+    InvalidParameterError before anything is allocated."""
+    needed, available = count * bytes_each, machine_memory()
+    if needed > available:
+        raise InvalidParameterError(f"The {name!r} parameter asks for {count} items, about {needed / 2**30:.3g} GiB; "
+                                    f"this machine has {available / 2**30:.3g} GiB. Ask for fewer.")
+    return count
+
+
 def check_workers(workers: int | None) -> int:
     """The number of worker processes ``workers`` asks for: None is every core of this machine, else an int >= 1."""
     return (os.cpu_count() or 1) if workers is None else check_int("workers", workers, minimum=1)

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from synergrasp._validation import check_int, check_positive
+from synergrasp._validation import check_fits_in_memory, check_int, check_positive
 from synergrasp.errors import InvalidParameterError, NotFoundError
 from synergrasp.objects import Box, Cylinder, Sphere, parse_spec
 
@@ -41,6 +41,9 @@ GRASP_TYPE_BITS: dict[str, dict[str, int]] = {
 """The grasp types each family takes, and their input bit (paper 1, section 3)."""
 PRIMARY_DIMENSION = {"sphere": 0, "cylinder": 0, "box": 2}
 """The feature column that orders a family's objects by size (diameter; boxes: length)."""
+NETWORK_BYTES = 65536
+"""[bytes] held per network of an ensemble, over-estimated (its weights, its training state, its seed): what bounds
+the network count to the machine's memory before anything is allocated."""
 HELD_OUT_FRACTION = 0.2
 """Share of each family's objects kept out of training by default."""
 
@@ -222,6 +225,7 @@ def train_grasp_networks(grasps: RobotGrasps, hand: RobotModel, n_networks: int 
     execute is no example to learn from. ``hand`` is the loaded robot hand the database was mapped onto (its coupling
     goes into the result).
     """
+    check_fits_in_memory("n_networks", check_int("n_networks", n_networks, minimum=1), NETWORK_BYTES)
     grasps = grasps.held()
     features = grasp_features(grasps)
     specs, families = grasps.columns["object_spec"], grasps.columns["object_family"]

@@ -20,7 +20,7 @@ from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 
-from synergrasp._validation import check_int, check_workers
+from synergrasp._validation import check_fits_in_memory, check_int, check_workers
 from synergrasp.errors import InvalidParameterError
 from synergrasp.generate.closing import approach, open_hand_approach, close
 from synergrasp.generate.problem import GraspProblem, Weights
@@ -37,6 +37,9 @@ from synergrasp.spatial import matrix_exp
 
 TRIAL_COLUMN = "trial"
 """The extra column holding each row's trial number (position-major, from 0)."""
+TRIAL_BYTES = 4096
+"""[bytes] held per trial of a run, over-estimated (start pose, result row, exact-check values): what bounds a
+run's trial count to the machine's memory before anything is allocated."""
 CHUNK_SIZE = 160
 """Trials per work unit: large enough to vectorize well, small enough for a responsive progress bar."""
 DEFAULT_RESTARTS = 7
@@ -183,11 +186,12 @@ def generate_grasps(
     """
     positions = check_int("positions", positions, minimum=1)
     orientations = check_int("orientations", orientations, minimum=1)
+    check_fits_in_memory("positions x orientations", positions * orientations, TRIAL_BYTES)
     seed = check_int("seed", seed, minimum=0)
     iterations = check_int("iterations", iterations, minimum=0)
     restarts = check_int("restarts", restarts, minimum=0)
     workers = check_workers(workers)
-    model = hand if isinstance(hand, RobotModel) else load_robot(hand)
+    model = (hand if isinstance(hand, RobotModel) else load_robot(hand)).require_hand()
     hand_label = hand_name or (hand if isinstance(hand, str) else model.name)
     target, object_label = _resolve_object(obj)
     object_label = object_name or object_label

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from synergrasp._validation import check_int, check_positive
+from synergrasp._validation import check_fits_in_memory, check_int, check_positive
 from synergrasp.errors import FileFormatError, InvalidParameterError
 from synergrasp.grasp.contacts import Tolerances, evaluate_grasps
 from synergrasp.grasp.record import GraspSet
@@ -30,6 +30,9 @@ from synergrasp.robots.model import RobotModel
 from synergrasp.sim.dexgraspbench import benchmark_postures
 
 CHECK_CHUNK = 64  # grasps per call of the exact checks (progress granularity)
+TRIAL_BYTES = 16384
+"""[bytes] held per synthesis trial, over-estimated (start pose, ascent state, its path when recorded, the grasp
+row): what bounds a run's trial count to the machine's memory before anything is allocated."""
 
 # Attributes of a synthesized grasp file that the evaluation reads back.
 CENTER_POSITIONS_ATTR = "gmm_center_positions_m"  # (3K,) the (K, 3) [m] position part of the GMM centres, row-major
@@ -115,7 +118,7 @@ def synthesize_grasps(
     synthesis columns stay the preshapes'. ``refine_options`` are passed on to
     :func:`synergrasp.generate.refine.refine_grasps` (e.g. ``target_epsilon``).
     """
-    count = check_int("n_trials", n_trials, minimum=1)
+    count = check_fits_in_memory("n_trials", check_int("n_trials", n_trials, minimum=1), TRIAL_BYTES)
     ball_radius = check_positive("radius", radius)
     seed = check_int("seed", seed, minimum=0)
     tolerances = tolerances or Tolerances()

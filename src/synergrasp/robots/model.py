@@ -340,6 +340,16 @@ class RobotModel:
         joints = np.asarray(joints, dtype=np.float64)
         return np.all((joints >= self.joint_lower - tolerance) & (joints <= self.joint_upper + tolerance), axis=-1)
 
+    def require_hand(self) -> RobotModel:
+        """This model, if it is a hand a grasp can be made with (a palm frame, an approach axis and contact sites);
+        else InvalidParameterError (an arm, or a hand whose sidecar names none of them)."""
+        missing = [what for what, value in (("palm site", self.palm_site), ("approach axis", self.approach_axis),
+                                            ("contact sites", self.contact_sites)) if value is None or len(value) == 0]
+        if missing:
+            raise InvalidParameterError(f"{self.name!r} is not a hand to grasp with: it has no "
+                                        f"{' and no '.join(missing)} (an arm, or a hand whose sidecar must name them)")
+        return self
+
     def clip_actuated(self, actuated: np.ndarray) -> np.ndarray:
         """Actuated coordinates clipped to the limits of their joints."""
         return np.clip(actuated, self.actuated_lower, self.actuated_upper)
