@@ -84,3 +84,20 @@ def test_counts_whose_arrays_would_not_fit_in_memory_are_refused_before_anything
         synthesize_grasps(None, None, None, hand_name="barrett", object_name="sphere", n_trials=10**12)
     with pytest.raises(InvalidParameterError, match="'n_networks' parameter asks for 1000000000 items"):
         train_grasp_networks(None, None, 10**9)
+
+
+def test_an_output_in_a_folder_that_cannot_take_it_and_zero_workers_are_refused_at_once(tmp_path, capsys):
+    for command in (["generate", "--out", str(tmp_path / "no" / "g.h5")],
+                    ["map", str(tmp_path), "--out", str(tmp_path / "no" / "rg.h5")]):
+        _refused(capsys, command, "is in a folder that does not exist")
+    _refused(capsys, ["generate", "--out", "/proc/g.h5"], "cannot be written")
+    _refused(capsys, ["demo", "--workers", "0", "--out", str(tmp_path / "demo")], "'--workers' option must be at")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unbounded_work_is_refused_before_anything_is_written(tmp_path, capsys):
+    _refused(capsys, ["demonstrate", "--subjects", "0", "--out", str(tmp_path / "d")], "'subjects' parameter")
+    _refused(capsys, ["demonstrate", "--subjects", "1000000000", "--out", str(tmp_path / "d")], "GiB; this machine")
+    (tmp_path / "g.h5").write_bytes(b"")
+    _refused(capsys, ["validate", str(tmp_path / "g.h5"), "--test-time", "1e12"], "'test_time' parameter must be at")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.h5"]

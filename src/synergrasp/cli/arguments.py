@@ -1,5 +1,6 @@
 """Checks of every command's parsed arguments, once per kind, before any work: numbers that are not finite, seeds
-outside what NumPy and HDF5 store, and an output that would overwrite one of the command's inputs.
+outside what NumPy and HDF5 store, worker counts below one, an output file in a folder that cannot be written,
+and an output that would overwrite one of the command's inputs.
 
 The options that name a file or folder a command writes are :data:`OUTPUT_OPTIONS`; every other argument naming an
 existing file or folder is an input.
@@ -10,7 +11,9 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import tempfile
 from collections.abc import Iterator
+from pathlib import Path
 
 from synergrasp.errors import InvalidParameterError
 
@@ -38,6 +41,19 @@ def _same_file(first: str, second: str) -> bool:
         return False
 
 
+def _check_writable_folder(option: str, path: str) -> None:
+    folder = Path(path).parent
+    if not folder.is_dir():
+        raise InvalidParameterError(f"The '{_option(option)}' path {path!r} is in a folder that does not exist "
+                                    f"({str(folder)!r}).")
+    try:  # the one sure test: make a file there (and remove it)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as error:
+        raise InvalidParameterError(f"The '{_option(option)}' path {path!r} cannot be written: "
+                                    f"{error.strerror or error}.") from None
+
+
 def check_arguments(args: argparse.Namespace) -> None:
     """Raise :class:`InvalidParameterError` (one line) for the first bad argument of ``args``."""
     given = {name: value for name, value in vars(args).items() if value is not None and not callable(value)}
@@ -48,12 +64,16 @@ def check_arguments(args: argparse.Namespace) -> None:
             if (name == "seed" or name.endswith("_seed")) and isinstance(item, int) and not 0 <= item < SEED_LIMIT:
                 raise InvalidParameterError(f"The '{_option(name)}' option must be an integer in [0, 2^63). "
                                             f"Got {item}.")
+            if name == "workers" and isinstance(item, int) and item < 1:
+                raise InvalidParameterError(f"The '--workers' option must be at least 1. Got {item}.")
     inputs = [(name, item) for name, value in given.items() if name not in OUTPUT_OPTIONS
               for item in _values(value) if isinstance(item, str) and os.path.exists(item)]
     for output in OUTPUT_OPTIONS:
         path = given.get(output)
         if not isinstance(path, str):
             continue
+        if Path(path).suffix:  # a file: its folder must be there and take a file (a folder output is made)
+            _check_writable_folder(output, path)
         for name, item in inputs:
             if _same_file(path, item):
                 raise InvalidParameterError(f"The '{_option(output)}' path {path!r} is also an input of the command "

@@ -99,6 +99,7 @@ def run_validate(args: argparse.Namespace) -> int:
         if given:
             raise InvalidParameterError(f"{', '.join(given)}: options of the synergrasp protocol; the "
                                         "dexgraspbench protocol has the benchmark's fixed settings")
+    options = _options(args) if args.protocol != "dexgraspbench" else None  # checked before any file is read
     grasps = read_grasps(args.file)
     hand = load_robot(args.hand or grasps.hand)
     obj = get_object(args.object or grasps.object)
@@ -110,7 +111,7 @@ def run_validate(args: argparse.Namespace) -> int:
         else:
             from synergrasp.sim.validate import validate_grasp_set
 
-            validated, result = validate_grasp_set(grasps, hand, obj, options=_options(args), workers=args.workers,
+            validated, result = validate_grasp_set(grasps, hand, obj, options=options, workers=args.workers,
                                                    progress=bar)
     destination = args.out or args.file
     write_grasps(destination, validated)

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from synergrasp._validation import check_int
+from synergrasp._validation import check_fits_in_memory, check_int
 from synergrasp.demonstration.folder import HAND_FILE
 from synergrasp.demonstration.human_arm import ELBOW_JOINT, human_arm_model, human_hand_model, palm_in_hand
 from synergrasp.demonstration.mvnx import MvnxRecording, write_mvnx
@@ -39,6 +39,7 @@ HAND_LENGTH_MEAN, HAND_LENGTH_SPREAD = DEFAULT_HAND_LENGTH, 0.012  # [m] subject
 FINGERTIP_NOISE = 0.003  # [m] standard deviation per axis of the RGB-D fingertip tracker (a few mm)
 PALM_NOISE = (0.002, np.deg2rad(1.5))  # [m], [rad] palm position and orientation noise
 FRAME_RATE = 60.0  # [Hz] MVN's usual rate
+SUBJECT_BYTES = 2**20  # [bytes] held per subject while the demonstrations are made (over-estimated)
 REACH_DURATION = (1.0, 1.6)  # [s] range of reach durations
 T8_GLOBAL = (0.0, 0.0, 1.35)  # [m] sternum position in the global frame (a standing subject)
 T8_YAW = np.deg2rad(8.0)  # [rad] largest trunk yaw
@@ -93,7 +94,7 @@ class DemonstrationTask:
 
 def demonstration_plan(n_subjects: int = 5, seed: int = 0) -> list[DemonstrationTask]:
     """The 50 demonstrations: 11 spheres and 11 cylinders (power and precision), 6 boxes (lateral), over subjects."""
-    n_subjects = check_int("subjects", n_subjects, minimum=1)
+    n_subjects = check_fits_in_memory("subjects", check_int("subjects", n_subjects, minimum=1), SUBJECT_BYTES)
     rng = np.random.default_rng(seed)
     sphere, cylinder, box = (PAPER1_FAMILIES[name] for name in ("sphere", "cylinder", "box"))
     objects = []
@@ -276,12 +277,12 @@ def synthesize_demonstrations(
     ``rgbd``, also one frames folder per demonstration, ``rgbd/NNN`` (:func:`synergrasp.demonstration.rgbd.
     write_rgbd_grasp`: the marked hand at its true posture, the truth kept; its own random numbers, so the rest of
     the output is the same with or without it)."""
+    plan = demonstration_plan(n_subjects, seed)  # the counts are checked before anything is written
+    if n_demonstrations is not None:
+        plan = plan[: check_int("n_demonstrations", n_demonstrations, minimum=1, maximum=len(plan))]
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
-    plan = demonstration_plan(n_subjects, seed)
-    if n_demonstrations is not None:
-        plan = plan[: check_int("n_demonstrations", n_demonstrations, minimum=1, maximum=len(plan))]
     n = len(plan)
     subject_lengths = np.clip(rng.normal(HAND_LENGTH_MEAN, HAND_LENGTH_SPREAD, n_subjects), 0.16, 0.22)
     hand_lengths = subject_lengths[[task.subject for task in plan]]

@@ -10,11 +10,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from synergrasp._validation import check_choice, check_int, check_positive
+from synergrasp.errors import InvalidParameterError
 from synergrasp.grasp.quality import DEFAULT_FRICTION  # the friction the exact checks assume is the one simulated
 
 __all__ = ["DEFAULT_CONDIM", "DEFAULT_DENSITY", "DEFAULT_FRICTION", "DEFAULT_NOSLIP_ITERATIONS", "DEFAULT_TIMESTEP",
            "BENCHMARK_SQUEEZE", "ExecutionOptions", "PROTOCOLS", "TESTS", "ValidationOptions"]
 
+MAX_TEST_TIME = 60.0
+"""[s] the longest physics test per direction: an object held a minute is held."""
 DEFAULT_DENSITY = 500.0
 """Object density of physics scenes [kg/m^3] (a light plastic or wood part: a 6 cm sphere weighs 57 g)."""
 
@@ -136,3 +139,6 @@ class ValidationOptions:
         for name in ("gravity", "test_time", "check_interval", "max_translation", "max_rotation",
                      "max_start_penetration"):
             check_positive(name, getattr(self, name))
+        if self.test_time > MAX_TEST_TIME:
+            raise InvalidParameterError(f"The 'test_time' parameter must be at most {MAX_TEST_TIME:g} s (an object "
+                                        f"held that long is held). Got {self.test_time:g} instead.")
