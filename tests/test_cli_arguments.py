@@ -101,3 +101,12 @@ def test_unbounded_work_is_refused_before_anything_is_written(tmp_path, capsys):
     (tmp_path / "g.h5").write_bytes(b"")
     _refused(capsys, ["validate", str(tmp_path / "g.h5"), "--test-time", "1e12"], "'test_time' parameter must be at")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["g.h5"]
+
+
+def test_a_mesh_scaled_beyond_what_a_hand_grasps_is_refused_before_its_distance_grid(tmp_path, capsys):
+    mesh = tmp_path / "tet.obj"
+    mesh.write_text("v 0 0 0\nv 0.05 0 0\nv 0 0.05 0\nv 0 0 0.05\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    _refused(capsys, ["generate", "--object", f"{mesh}?scale=10000000", "--out", str(tmp_path / "g.h5")],
+             "5e+05 m across; an object a hand grasps is 0.0001 to 10 m")
+    assert main(["objects", "--export", f"{mesh}?scale=2", "--out", str(tmp_path / "big.obj")]) == 0
+    assert not (tmp_path / "g.h5").exists()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from synergrasp.cli.output import print_json, print_table
+from synergrasp.cli.output import print_json, print_table, require_png
 from synergrasp.ensemble import (ACTIVATIONS, PAPER_RATIO, STOP_REASONS, evaluate_grasp_networks, predict_grasp,
                                  train_grasp_networks)
 from synergrasp.ensemble.grasp_networks import HELD_OUT_FRACTION
@@ -71,6 +71,7 @@ def run_train(args: argparse.Namespace) -> int:
 def run_evaluate(args: argparse.Namespace) -> int:
     from synergrasp.ensemble.files import read_mnn
 
+    require_png("figure", args.figure)
     evaluation = evaluate_grasp_networks(read_mnn(args.model))
     if args.figure:
         from synergrasp.report.figures import save_figure

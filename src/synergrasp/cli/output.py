@@ -10,6 +10,7 @@ from typing import TextIO
 
 import numpy as np
 
+from synergrasp.errors import InvalidParameterError
 from synergrasp.progress import Console, Progress
 
 
@@ -45,6 +46,12 @@ def print_table(rows: Sequence[Sequence[object]], header: Sequence[str], stream:
     widths = [max(len(r[i]) for r in cells) for i in range(len(header))]
     for r in cells:
         print("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip(), file=stream or sys.stdout)
+
+
+def require_png(option: str, path: str | None) -> None:
+    """InvalidParameterError unless ``path`` (the value of ``--option``; None: not given) names a PNG file."""
+    if path is not None and not path.lower().endswith(".png"):
+        raise InvalidParameterError(f"The '--{option}' parameter must be a .png file. Got {path!r} instead.")
 
 
 def progress(label: str, total: int, *, quiet: bool = False) -> Progress:

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from synergrasp.cli.output import print_json
-from synergrasp.errors import InvalidParameterError
+from synergrasp.cli.output import print_json, require_png
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -33,8 +32,7 @@ def run_reach_command(args: argparse.Namespace) -> int:
     from synergrasp.ensemble.files import read_mnn
     from synergrasp.objects import parse_spec
 
-    if args.render and not args.render.lower().endswith(".png"):
-        raise InvalidParameterError(f"The '--render' parameter must be a .png file. Got {args.render!r} instead.")
+    require_png("render", args.render)
     parse_spec(args.object)  # bad specs fail before the model is read
     grasp_type_bit(args.object.partition(":")[0].strip(), args.grasp)
     networks = read_mnn(args.model)

@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from synergrasp.cli.output import add_sidecar_argument
+from synergrasp.cli.output import add_sidecar_argument, require_png
 from synergrasp.errors import InvalidParameterError
 
 
@@ -42,8 +42,7 @@ def run_render(args: argparse.Namespace) -> int:
     from synergrasp.robots import load_robot
     from synergrasp.sim.render import render_grasp, save_png
 
-    if not args.out.lower().endswith(".png"):
-        raise InvalidParameterError(f"The '--out' parameter must be a .png file. Got {args.out!r} instead.")
+    require_png("out", args.out)
     base_position = base_rotation = joints = None
     hand_name, object_name = args.hand, args.object
     if args.grasps:

@@ -15,7 +15,7 @@ from synergrasp.objects.flask import spray_flask
 from synergrasp.objects.description import DESCRIPTION_FORMATS, described_object
 from synergrasp.objects.folder import SCALE_SUFFIX, object_folder
 from synergrasp.objects.mesh import MESH_FORMATS, Mesh
-from synergrasp.objects.spec import FAMILIES, parse_spec
+from synergrasp.objects.spec import FAMILIES, MAX_SIZE, MIN_SIZE, parse_spec
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,16 @@ def list_objects() -> tuple[ObjectInfo, ...]:
 
 
 
+def _graspable_size(obj: GraspObject, text: str) -> GraspObject:
+    """``obj`` if its largest extent is in [MIN_SIZE, MAX_SIZE], else InvalidParameterError (a scan in
+    millimetres read as metres, a wrong ``?scale=``) before anything is sized by it."""
+    size = float(np.max(obj.aabb.extents))
+    if not MIN_SIZE <= size <= MAX_SIZE:
+        raise InvalidParameterError(f"The object {text!r} is {size:.3g} m across; an object a hand grasps is "
+                                    f"{MIN_SIZE:g} to {MAX_SIZE:g} m (a file in millimetres needs ?scale=0.001)")
+    return obj
+
+
 def get_object(name_or_spec: str | os.PathLike | GraspObject) -> GraspObject:
     """The object for a built-in name (:func:`list_objects`), a parametric spec (``sphere:diameter=0.06``,
     ``cylinder:diameter=0.05,height=0.2``, ``box:length=0.1,width=0.05,height=0.15``), a path to an OBJ, STL or
@@ -81,11 +91,11 @@ def get_object(name_or_spec: str | os.PathLike | GraspObject) -> GraspObject:
     path_text, scale = _scaled(text)
     suffix = Path(path_text).suffix.lower().lstrip(".")
     if suffix in MESH_FORMATS:
-        return Mesh.from_file(path_text, scale=scale)
+        return _graspable_size(Mesh.from_file(path_text, scale=scale), text)
     if suffix in DESCRIPTION_FORMATS:
-        return described_object(path_text, scale=scale, source=text)
+        return _graspable_size(described_object(path_text, scale=scale, source=text), text)
     if Path(path_text).is_dir():
-        return object_folder(path_text, scale=scale)
+        return _graspable_size(object_folder(path_text, scale=scale), text)
     if ":" in text:
         return parse_spec(text)  # NotFoundError names the families for an unknown one
     raise NotFoundError("object", text, [*_NAMED, *(f"{name}:..." for name in FAMILIES), "<mesh path .obj/.stl/.ply>",
