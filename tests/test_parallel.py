@@ -57,3 +57,47 @@ def test_workers_see_the_environment_of_the_call(monkeypatch):
     assert run_tasks(_variable, [("SYNERGRASP_TEST_VARIABLE",)] * 2, workers=2) == ["one", "one"]
     monkeypatch.setenv("SYNERGRASP_TEST_VARIABLE", "two")  # the kept processes started with "one"
     assert run_tasks(_variable, [("SYNERGRASP_TEST_VARIABLE",)] * 2, workers=2) == ["two", "two"]
+
+
+_KILLED_PARENT = """
+import os, sys, time
+from synergrasp.parallel import run_tasks
+def nap(state, seconds):
+    time.sleep(seconds)
+    return os.getpid()
+if __name__ == "__main__":
+    print(" ".join(str(p) for p in sorted(set(run_tasks(nap, [(0.5,), (0.5,)], workers=2)))), flush=True)
+    run_tasks(nap, [(60,), (60,)], workers=2)  # the parent is killed here
+"""
+
+
+def test_workers_end_when_their_parent_is_killed(tmp_path):
+    """SIGKILL of the parent (no shutdown runs): its worker processes are gone within a few seconds."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "parent.py"
+    script.write_text(_KILLED_PARENT)
+    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    workers = [int(pid) for pid in parent.stdout.readline().split()]
+    assert len(workers) == 2
+    time.sleep(1.0)  # the second call's naps are under way
+    parent.send_signal(signal.SIGKILL)
+    parent.wait()
+    deadline = time.monotonic() + 10
+    alive = workers
+    while alive and time.monotonic() < deadline:
+        alive = [pid for pid in workers if _running(pid)]
+        time.sleep(0.1)
+    assert alive == []
+
+
+def _running(pid: int) -> bool:
+
+    try:
+        state = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"  # a zombie has ended (its new parent reaps it)

@@ -13,6 +13,8 @@
   of pure functions. An exception or Ctrl-C in a call ends the kept processes.
 - Results come back in task order whatever the worker count and the completion order. A task must depend on its own
   inputs and the state only; then the output does not depend on the number of workers (tests compare the two).
+- A worker ends within :data:`ORPHAN_POLL` seconds of the process that started it, so a parent killed with SIGKILL
+  leaves no worker running.
 - ``progress(done, total)`` after each task finishes, ``on_result(index, result)`` too (checkpoints); on an
   exception or Ctrl-C in the parent the pending tasks are cancelled and it propagates.
 
@@ -48,12 +50,32 @@ def _run_in_worker(call: int, shared: bytes, function: Callable[..., Any], task:
     return function(_STATE["state"], *task)
 
 
+ORPHAN_POLL = 0.5
+"""[s] between a worker's checks that the process that started it is still there."""
+
+
+def _die_with_parent(parent: int) -> None:
+    """In a worker, as it starts: a thread that ends the worker at once when its parent is gone (killed with
+    SIGKILL, say: the pool's shutdown never ran). A thread rather than the kernel's parent-death signal, which
+    Linux sends when the parent *thread* ends."""
+    import threading
+    import time
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(ORPHAN_POLL)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="synergrasp-orphan-watch", daemon=True).start()
+
+
 def _pool(workers: int) -> ProcessPoolExecutor:
     """The kept pool of ``workers`` spawned processes (made here, or remade for another count or after the
     environment changed: a process keeps the environment it started with)."""
     if _POOL.get("workers") != workers or _POOL.get("environ") != os.environ:
         close_workers()
-        _POOL["pool"] = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+        _POOL["pool"] = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                                            initializer=_die_with_parent, initargs=(os.getpid(),))
         _POOL["workers"], _POOL["environ"] = workers, dict(os.environ)
     return _POOL["pool"]
 
