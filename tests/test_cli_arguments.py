@@ -110,3 +110,20 @@ def test_a_mesh_scaled_beyond_what_a_hand_grasps_is_refused_before_its_distance_
              "5e+05 m across; an object a hand grasps is 0.0001 to 10 m")
     assert main(["objects", "--export", f"{mesh}?scale=2", "--out", str(tmp_path / "big.obj")]) == 0
     assert not (tmp_path / "g.h5").exists()
+
+
+def test_a_second_process_writing_the_same_output_refuses_and_the_lock_goes_with_the_first(tmp_path, capsys):
+    import argparse
+    import subprocess
+    import sys
+
+    from synergrasp.cli.arguments import lock_path, locked_outputs
+
+    out = str(tmp_path / "g.h5")
+    with locked_outputs(argparse.Namespace(out=out)):  # this process is the first writer
+        assert lock_path(out).exists()
+        second = subprocess.run([sys.executable, "-m", "synergrasp", "generate", "--positions", "1",
+                                 "--orientations", "1", "--out", out], capture_output=True, text=True, timeout=120)
+        assert second.returncode == 2 and second.stderr.count("\n") == 1
+        assert "Another process is writing" in second.stderr
+    assert not lock_path(out).exists() and not (tmp_path / "g.h5").exists()

@@ -1,6 +1,7 @@
 """Checks of every command's parsed arguments, once per kind, before any work: numbers that are not finite, seeds
 outside what NumPy and HDF5 store, worker counts below one, an output file in a folder that cannot be written,
-and an output that would overwrite one of the command's inputs.
+an output that would overwrite one of the command's inputs; and, while a command runs, a lock on each of its
+outputs (:func:`locked_outputs`), so a second process writing the same path refuses instead of racing it.
 
 The options that name a file or folder a command writes are :data:`OUTPUT_OPTIONS`; every other argument naming an
 existing file or folder is an input.
@@ -9,16 +10,20 @@ existing file or folder is an input.
 from __future__ import annotations
 
 import argparse
+import fcntl
 import math
 import os
 import tempfile
 from collections.abc import Iterator
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 from synergrasp.errors import InvalidParameterError
 
 OUTPUT_OPTIONS = ("out", "figure", "bag", "render")
 """The ``args`` attributes that name what a command writes."""
+LOCKED_OPTIONS = ("out", "figure", "render")
+"""The outputs locked while a command runs (not ``bag``: ``ros experiment --bag`` hands it to its recorder)."""
 SEED_LIMIT = 2**63
 """Seeds are integers in [0, SEED_LIMIT): NumPy takes any, an HDF5 attribute an int64."""
 
@@ -78,3 +83,30 @@ def check_arguments(args: argparse.Namespace) -> None:
             if _same_file(path, item):
                 raise InvalidParameterError(f"The '{_option(output)}' path {path!r} is also an input of the command "
                                             f"({name}); write the output elsewhere (an input is never overwritten).")
+
+
+def lock_path(path: str) -> Path:
+    """The lock file of output ``path``: a hidden file beside it."""
+    target = Path(path)
+    return target.with_name(f".{target.name}.synergrasp-lock")
+
+
+@contextmanager
+def locked_outputs(args: argparse.Namespace) -> Iterator[None]:
+    """Hold an exclusive lock on each output of ``args`` (:data:`LOCKED_OPTIONS`) for the body
+    (InvalidParameterError if another process holds one); the locks go with the process (the kernel's ``flock``:
+    a killed process leaves none held), the lock files with the body."""
+    with ExitStack() as stack:
+        for output in LOCKED_OPTIONS:
+            path = getattr(args, output, None)
+            if not isinstance(path, str) or not Path(path).parent.is_dir():
+                continue
+            lock = lock_path(path)
+            handle = stack.enter_context(open(lock, "a"))
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise InvalidParameterError(f"Another process is writing {path!r} (it holds {str(lock)!r}); "
+                                            "wait for it or write elsewhere.") from None
+            stack.callback(lock.unlink, missing_ok=True)
+        yield

@@ -10,7 +10,7 @@ import threading
 from collections.abc import Sequence
 
 from synergrasp import __version__
-from synergrasp.cli.arguments import check_arguments
+from synergrasp.cli.arguments import check_arguments, locked_outputs
 from synergrasp.errors import InvalidParameterError, SynergraspError
 
 EXIT_OK = 0
@@ -83,7 +83,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         _fold_sidecar(args)
         check_arguments(args)
-        return int(args.handler(args) or EXIT_OK)
+        with locked_outputs(args):
+            return int(args.handler(args) or EXIT_OK)
     except SynergraspError as error:
         print(f"synergrasp {args.command}: error: {error}", file=sys.stderr)
         return EXIT_USAGE
