@@ -127,3 +127,16 @@ def test_a_second_process_writing_the_same_output_refuses_and_the_lock_goes_with
         assert second.returncode == 2 and second.stderr.count("\n") == 1
         assert "Another process is writing" in second.stderr
     assert not lock_path(out).exists() and not (tmp_path / "g.h5").exists()
+
+
+def test_ctrl_c_while_the_command_line_is_built_is_one_line_and_exit_130(monkeypatch, capsys):
+    import importlib
+
+    cli_main = importlib.import_module("synergrasp.cli.main")
+
+    def interrupted():
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli_main, "build_parser", interrupted)
+    assert cli_main.main(["generate", "--out", "g.h5"]) == 130
+    assert capsys.readouterr().err == "synergrasp: interrupted\n"
