@@ -381,7 +381,8 @@ def _pending(entry: ObjectEntry, stage: str, key: str = "") -> IndexRow:
 
 
 def _waiting(folder: Path, entry: ObjectEntry, stage: str, key: str) -> IndexRow:
-    """The row of a stage still to run: ``partial`` with the rows of its interrupted shard, or ``pending``."""
+    """The row of a stage still to run: ``partial`` with the trials its interrupted shard and parts hold, or
+    ``pending``."""
     rows = _unfinished(folder, entry, key) if stage == "generate" else None
     if rows is None:
         return _pending(entry, stage, key)
@@ -389,8 +390,8 @@ def _waiting(folder: Path, entry: ObjectEntry, stage: str, key: str) -> IndexRow
 
 
 class _Run:
-    """One run over a dataset folder: the index as it stands (rewritten after each object), the counts, and the
-    tasks spread over local processes or a Ray cluster."""
+    """One run over a dataset folder: the index as it stands (journaled after each object, rewritten now and
+    then), the counts, and the tasks spread over local processes or a Ray cluster."""
 
     def __init__(self, folder: Path, settings: DatasetSettings, index: DatasetIndex, *, workers: int,
                  ray: str | None, progress: Callable[[int, int], None] | None,
