@@ -250,6 +250,17 @@ def test_the_experiment_over_ros_gives_the_in_process_outcomes_grasp_by_grasp(mo
         assert ours.palm_error_rad == pytest.approx(theirs.palm_error_rad, abs=1e-9)
 
 
+# The first of paper 1's grasps over ROS with a bag, in a process of its own (rospy keeps one node a process, and
+# the ten-grasp test's ends with its master); prints each run's last step.
+_ONE_RECORDED_GRASP = """
+import sys
+from synergrasp.experiment import PAPER1_GRASPS
+from synergrasp.ros.experiment import run_ros_experiment
+_, runs = run_ros_experiment(sys.argv[1], PAPER1_GRASPS[:1], bag=sys.argv[2])
+print(" ".join(str(run.steps) for run in runs))
+"""
+
+
 @pytest.mark.slow
 def test_a_recorded_grasp_has_every_message_of_its_runs_in_the_bag(tmp_path, model_file, monkeypatch):
     """One grasp (two runs) over one robot with ``--bag``: every run's outcome, and a state, joint state and clock
@@ -258,18 +269,18 @@ def test_a_recorded_grasp_has_every_message_of_its_runs_in_the_bag(tmp_path, mod
     _ros_or_skip()
     import rosbag
 
-    from synergrasp.experiment import PAPER1_GRASPS
-    from synergrasp.ros.experiment import run_ros_experiment
-
     monkeypatch.delenv("ROS_MASTER_URI", raising=False)
-    _, runs = run_ros_experiment(model_file, PAPER1_GRASPS[:1], bag=tmp_path / "experiment.bag")
-    with rosbag.Bag(str(tmp_path / "experiment.bag")) as recorded:
+    bag = tmp_path / "experiment.bag"
+    done = subprocess.run([sys.executable, "-c", _ONE_RECORDED_GRASP, str(model_file), str(bag)],
+                          capture_output=True, text=True, timeout=900, check=True)
+    steps = [int(step) for step in done.stdout.split()]
+    with rosbag.Bag(str(bag)) as recorded:
         outcomes = [message for _, message, _ in recorded.read_messages(topics=["/synergrasp/arm/outcome"])]
         counts = {name: recorded.get_message_count([name]) for name in (
             "/synergrasp/state", "/joint_states", "/clock", "/synergrasp/arm/command", "/synergrasp/run",
             "/synergrasp/grasp_request", "/synergrasp/grasp_plan")}
-    assert [o.last_step for o in sorted(outcomes, key=lambda o: o.run)] == [run.steps for run in runs]
-    states = sum(run.steps + 1 for run in runs)  # a state per step and one for the step the outcome answers
+    assert [o.last_step for o in sorted(outcomes, key=lambda o: o.run)] == steps and len(steps) == 2
+    states = sum(step + 1 for step in steps)  # a state per step and one for the step the outcome answers
     assert counts == {"/synergrasp/state": states, "/joint_states": states, "/clock": states,
-                      "/synergrasp/arm/command": states - len(runs), "/synergrasp/run": 2,
+                      "/synergrasp/arm/command": states - len(steps), "/synergrasp/run": 2,
                       "/synergrasp/grasp_request": 1, "/synergrasp/grasp_plan": 1}
