@@ -168,6 +168,11 @@ def test_command_defaults_are_the_library_defaults():
     learning = library.learning
     assert (dataset.synergies, dataset.learn_rows, dataset.synthesis_trials) == (
         learning.synergies, learning.rows, learning.synthesis_trials)
+    from synergrasp.pipeline.dataset import LEARN_ROWS
+
+    dataset_parser = parser._subparsers._group_actions[0].choices["dataset"]
+    learn_rows = next(a for a in dataset_parser._actions if a.dest == "learn_rows")
+    assert tuple(learn_rows.choices) == LEARN_ROWS
 
 
 def test_robots_describes_one_hand_as_the_tool_sees_it(tmp_path, capsys):

@@ -17,6 +17,10 @@ def _components(text: str) -> int | str:
         raise argparse.ArgumentTypeError(f"must be 'auto' or an integer, got {text!r}") from None
 
 
+_FILE_ONLY = {"method": "synergy", "components": "auto", "criterion": "standard", "search": "grid"}
+"""The defaults of the options that apply to a single grasp file's model, not to a dataset's (``learn DIR``)."""
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     from synergrasp.graspable.paper import (  # no scikit-learn: numbers only
         DEFAULT_COMPONENT_RANGE, PAPER_SYNERGIES, TRAINING_ROWS)
@@ -34,17 +38,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("grasps", metavar="GRASPS.h5|DIR",
                         help="grasp file (from synergrasp generate or import), or a dataset folder")
-    parser.add_argument("--method", choices=("synergy", "gmr"), default="synergy",
+    parser.add_argument("--method", choices=("synergy", "gmr"), default=_FILE_ONLY["method"],
                         help="synergy: paper 2's model (default); gmr: GMM over joints + GMR baseline")
     parser.add_argument("--synergies", type=int, default=None, metavar="NS",
                         help=f"synergies kept (synergy method; default: paper 2's {PAPER_SYNERGIES})")
-    parser.add_argument("--components", type=_components, default="auto", metavar="auto|K",
+    parser.add_argument("--components", type=_components, default=_FILE_ONLY["components"], metavar="auto|K",
                         help="number of Gaussians: auto (BIC over --component-range, default) or K")
     parser.add_argument("--component-range", type=int, nargs=2, default=None, metavar=("KMIN", "KMAX"),
                         help=f"inclusive range of K for the BIC sweep (default: {low} to {high})")
-    parser.add_argument("--criterion", choices=("standard", "paper"), default="standard",
+    parser.add_argument("--criterion", choices=("standard", "paper"), default=_FILE_ONLY["criterion"],
                         help="BIC that chooses K: standard (every free parameter, default) or paper (-2 ln L + K ln n)")
-    parser.add_argument("--search", choices=("grid", "coarse-to-fine"), default="grid",
+    parser.add_argument("--search", choices=("grid", "coarse-to-fine"), default=_FILE_ONLY["search"],
                         help="grid fits every K (the whole BIC curve); coarse-to-fine about half of them")
     parser.add_argument("--rows", choices=TRAINING_ROWS, default=None,
                         help="rows to learn from: feasible by our exact checks (default; a dataset: held), held in "
@@ -66,10 +70,8 @@ def _learn_dataset(args: argparse.Namespace) -> int:
     from synergrasp.cli.dataset import print_summary
     from synergrasp.pipeline.dataset import LEARN_ROWS, LearnSettings, learn_dataset
 
-    given = {"--out": args.out is not None, "--method": args.method != "synergy",
-             "--components": args.components != "auto", "--component-range": args.component_range is not None,
-             "--criterion": args.criterion != "standard", "--search": args.search != "grid"}
-    refused = [option for option, changed in given.items() if changed]
+    refused = [f"--{name.replace('_', '-')}" for name in ("out", "component_range") if getattr(args, name) is not None]
+    refused += [f"--{name}" for name, default in _FILE_ONLY.items() if getattr(args, name) != default]
     if refused:
         raise InvalidParameterError(f"The '{refused[0]}' option applies to a grasp file. Got the dataset folder "
                                     f"{args.grasps} (its models are written into it).")

@@ -212,7 +212,8 @@ def generate_grasps(
         "restarts": restarts,
         "generator": "synergrasp.generate (approach, close, batched Levenberg-Marquardt polish)",
     }
-    chunked = [np.arange(s, min(s + CHUNK_SIZE, total)) for s in range(0, total, CHUNK_SIZE)]
+    chunked = [np.arange(k * CHUNK_SIZE, min((k + 1) * CHUNK_SIZE, total))
+               for k in range(chunk_count(positions, orientations))]
     wanted = set(range(len(chunked))) if chunks is None else {check_int("chunk", k, minimum=0,
                                                                          maximum=len(chunked) - 1) for k in chunks}
     covered, resumed = _resumed_chunks(resume, chunked, attrs)

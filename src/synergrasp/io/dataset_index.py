@@ -93,10 +93,6 @@ class DatasetIndex:
                 merged[position] = row
         return DatasetIndex(self.hand, tuple(merged), self.created)
 
-    def with_row(self, row: IndexRow) -> DatasetIndex:
-        """This index with ``row`` in place of the row of its object and stage (or added at the end)."""
-        return self.with_rows([row])
-
 
 def now_utc() -> str:
     """The time now, ISO 8601 UTC to the second (the index's ``created`` and ``updated``)."""

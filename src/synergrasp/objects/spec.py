@@ -73,9 +73,11 @@ across, and boxes 8.5-12 cm long (the paper gives no range for the boxes' other 
 
 
 MIN_SIZE = 1e-4
-"""[m] the smallest dimension of a parametric object (a tenth of a millimetre)."""
+"""[m] the smallest dimension of a parametric object, and the smallest extent of any object (a tenth of a
+millimetre)."""
 MAX_SIZE = 10.0
-"""[m] the largest dimension of a parametric object: nothing larger is an object a hand grasps."""
+"""[m] the largest dimension of a parametric object, and the largest extent of any object: nothing larger is an
+object a hand grasps."""
 
 
 def parse_spec(spec: str) -> GraspObject:

@@ -186,6 +186,11 @@ def part_path(folder: Path, entry: ObjectEntry, part: int) -> Path:
     return shard_path(folder, entry, "generate").with_name(f"generate.part{part:04d}.h5")
 
 
+def _part_files(folder: Path, entry: ObjectEntry) -> list[Path]:
+    """The part files of ``entry``'s generate shard there are now, in part order."""
+    return sorted(shard_path(folder, entry, "generate").parent.glob("generate.part*.h5"))
+
+
 def _parts(settings: DatasetSettings, entry: ObjectEntry) -> list[list[int]]:
     """The chunks of each generate part task of ``entry`` (one part: no part tasks)."""
     from synergrasp.generate.engine import chunk_count
@@ -196,14 +201,14 @@ def _parts(settings: DatasetSettings, entry: ObjectEntry) -> list[list[int]]:
 
 def _unfinished(folder: Path, entry: ObjectEntry, key: str):
     """The finished trials of ``entry``'s generate stage of settings hash ``key`` so far (its interrupted shard and
-    its parts, in trial order, each trial once: a trial's rows are the same wherever it ran), or None."""
+    its parts, finished or not, in trial order, each trial once: a trial's rows are the same wherever it ran), or
+    None."""
     from synergrasp.generate.engine import TRIAL_COLUMN
     from synergrasp.grasp.record import concatenate_grasps
 
-    paths = [shard_path(folder, entry, "generate"), *sorted(shard_path(folder, entry, "generate").parent.glob(
-        "generate.part*.h5"))]
-    found = [rows for path in paths if (rows := _shard_rows(path, key, complete=None if "part" in path.name
-                                                               else False)) is not None and len(rows)]
+    found = [_shard_rows(shard_path(folder, entry, "generate"), key, complete=False),
+             *(_shard_rows(path, key, complete=None) for path in _part_files(folder, entry))]
+    found = [rows for rows in found if rows is not None and len(rows)]
     if not found:
         return None
     rows = concatenate_grasps(found)
@@ -296,7 +301,7 @@ def _generate(worker: _Worker, task: _ObjectTask, obj, path: Path) -> tuple[int,
     parts are then removed); (rows, feasible, -1)."""
     entry, key = task.entry, task.keys["generate"]
     grasps = _generate_into(worker, entry, obj, path, key, _unfinished(worker.folder, entry, key))
-    for part in path.parent.glob("generate.part*.h5"):
+    for part in _part_files(worker.folder, entry):
         part.unlink()
     return len(grasps), int(grasps.feasible.sum()), -1
 
@@ -401,7 +406,7 @@ class _Run:
         self.workers, self.ray, self.progress, self.report = workers, ray, progress, report
         self.ran = self.kept = self.failed = 0
         self.objects_done = self.objects_total = 0
-        self.interrupted = False
+        self.interrupted = False  # set on leaving the run's ``with``
         self._written = time.monotonic()
 
     def put(self, rows: Sequence[IndexRow]) -> None:
@@ -456,11 +461,10 @@ class _Run:
 
     def run(self, tasks: list[_ObjectTask]) -> None:
         """Run ``tasks``, putting each object's rows in the index as it finishes; on Ctrl-C the objects under way
-        keep what their shards hold (``interrupted``), and KeyboardInterrupt is raised on."""
+        keep what their shards hold, and KeyboardInterrupt is raised on."""
         try:
             self._dispatch(_run_object, [(task,) for task in tasks], self._record)
         except KeyboardInterrupt:
-            self.interrupted = True
             self.put([_waiting(self.folder, task.entry, stage, task.keys[stage]) for task in tasks
                       for stage in task.stages if self.row(task.entry.key, stage).status == "pending"])
             raise
@@ -468,12 +472,14 @@ class _Run:
     def run_parts(self, tasks: list[_ObjectTask]) -> list[_ObjectTask]:
         """Generate the parts of the objects of ``tasks`` with more than one (:func:`_parts`) as tasks of their
         own; ``tasks`` but the objects whose generate failed there. The generate rows say ``partial`` with the
-        trials their parts hold so far; on Ctrl-C the parts keep what finished (``interrupted``)."""
+        trials their parts hold so far; on Ctrl-C the parts keep what finished."""
         entries, parts, counts = {task.entry.key: task for task in tasks}, [], {}
         for task in tasks:
-            chunks = _parts(self.settings, task.entry) if "generate" in task.stages else []
-            key = task.keys["generate"] if chunks else ""
-            for number, part in enumerate(chunks if len(chunks) > 1 else []):
+            chunks = _parts(self.settings, task.entry)
+            if "generate" not in task.stages or len(chunks) == 1:
+                continue
+            key = task.keys["generate"]
+            for number, part in enumerate(chunks):
                 rows = _shard_rows(part_path(self.folder, task.entry, number), key, complete=None)
                 counts.setdefault(task.entry.key, {})[number] = (0, 0) if rows is None else (
                     len(rows), int(rows.feasible.sum()))
@@ -498,12 +504,17 @@ class _Run:
                 counts[key][number] = tuple(outcome)
                 self.put([partial(key)])
 
-        try:
-            self._dispatch(_run_part, parts, finished)
-        except KeyboardInterrupt:
-            self.interrupted = True
-            raise
+        self._dispatch(_run_part, parts, finished)
         return [task for task in tasks if task.entry.key not in failed]
+
+    def __enter__(self) -> _Run:
+        return self
+
+    def __exit__(self, kind: type | None, *_: object) -> bool:
+        """Ctrl-C ends the run (``interrupted``; what finished is in the index); the index is rewritten whole."""
+        self.interrupted = kind is not None and issubclass(kind, KeyboardInterrupt)
+        self.save()
+        return self.interrupted
 
     def result(self) -> DatasetResult:
         return DatasetResult(self.index, self.ran, self.kept, self.failed, self.interrupted)
@@ -563,16 +574,11 @@ def build_dataset(entries: Sequence[ObjectEntry], folder: str | os.PathLike[str]
             tasks.append(_ObjectTask(entry, tuple(todo), keys))
     index = DatasetIndex(settings.hand, tuple(rows), previous.created if previous is not None else now_utc())
     write_index(index_path(folder), index)
-    run = _Run(folder, settings, index, workers=workers, ray=ray, progress=progress, report=report)
-    run.kept = kept
-    try:
+    with _Run(folder, settings, index, workers=workers, ray=ray, progress=progress, report=report) as run:
+        run.kept = kept
         run.run(run.run_parts(tasks))
         if len(settings.stages) > len(first):
             _learn_objects(run, list(entries), settings.stages[len(first):])
-    except KeyboardInterrupt:
-        pass
-    finally:
-        run.save()
     return run.result()
 
 
@@ -599,13 +605,8 @@ def learn_dataset(folder: str | os.PathLike[str], learning: LearnSettings = Lear
     index = read_index(index_path(folder))
     entries = list(dict.fromkeys(ObjectEntry(row.object) for row in index.rows))
     settings = DatasetSettings(hand=index.hand, learning=learning)
-    run = _Run(folder, settings, index, workers=workers, ray=ray, progress=progress, report=report)
-    try:
+    with _Run(folder, settings, index, workers=workers, ray=ray, progress=progress, report=report) as run:
         _learn_objects(run, entries, tuple(stages))
-    except KeyboardInterrupt:
-        pass
-    finally:
-        run.save()
     return run.result()
 
 

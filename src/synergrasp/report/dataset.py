@@ -68,8 +68,9 @@ def _percent(value: float | None) -> str:
     return "" if value is None else f"{100 * value:.0f} %"
 
 
-def _counts(row: IndexRow | None, of: int) -> str:
-    return "" if row is None else f"{of}/{row.grasps}"
+def _counts(row: IndexRow | None, column: str) -> str:
+    """``column`` of ``row`` over its grasps ("" without a row)."""
+    return "" if row is None else f"{getattr(row, column)}/{row.grasps}"
 
 
 def _object_rows(objects: list[ObjectSummary]) -> list[list[object]]:
@@ -79,10 +80,9 @@ def _object_rows(objects: list[ObjectSummary]) -> list[list[object]]:
         learned, synthesized = summary.done("learn"), summary.done("synthesize")
         failures = "; ".join(f"{r.stage}: {r.error}" for r in summary.stages.values() if r.status == "failed")
         statuses = ", ".join(f"{stage} {row.status}" for stage, row in summary.stages.items() if row.status != "done")
-        rows.append([summary.object, _counts(generated, generated.feasible) if generated else "",
-                     _percent(summary.feasible_rate), _counts(validated, validated.held) if validated else "",
-                     _percent(summary.held_rate), learned.grasps if learned else "",
-                     _counts(synthesized, synthesized.feasible) if synthesized else "",
+        rows.append([summary.object, _counts(generated, "feasible"), _percent(summary.feasible_rate),
+                     _counts(validated, "held"), _percent(summary.held_rate), learned.grasps if learned else "",
+                     _counts(synthesized, "feasible"),
                      f"{sum(r.seconds for r in summary.stages.values()):.1f}", failures or statuses])
     return rows
 

@@ -30,14 +30,12 @@ from synergrasp._validation import check_int
 from synergrasp.progress import ProgressCallback
 from synergrasp.ros.messages import message_types
 from synergrasp.ros.nodes import TOPICS, Inbox, prediction_of, publisher, subscribe, topic
-from synergrasp.ros.runtime import Master, import_rospy
+from synergrasp.ros.runtime import CONNECT_TIMEOUT, Master, import_rospy
 
 RUN_SPACING = 1000.0
 """[s] of sim time between the starts of two runs (a run lasts about 10 s)."""
 RUN_TIMEOUT = 600.0
 """[s] the longest one run may take over the topics."""
-CONNECT_TIMEOUT = 60.0
-"""[s] the longest the nodes may take to start and connect."""
 
 
 @dataclass(frozen=True)
@@ -93,7 +91,7 @@ def start_recorder(bag: str | os.PathLike[str], topics: Sequence[str], wait: boo
     command = [sys.executable, "-m", "synergrasp", "ros", "record", str(bag), *topics, *(["--wait"] if wait else [])]
     recorder = subprocess.Popen(command,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
-    ready, _, _ = select.select([recorder.stdout], [], [], CONNECT_TIMEOUT)
+    ready, _, _ = select.select([recorder.stdout], [], [], 2 * CONNECT_TIMEOUT)  # its start-up, its own wait
     if not ready or not recorder.stdout.readline().startswith(b"recording"):
         stop_processes([recorder])
         message = recorder.stderr.read().decode(errors="replace").strip().splitlines()

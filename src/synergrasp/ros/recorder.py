@@ -17,14 +17,12 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from synergrasp.ros.runtime import import_rospy
+from synergrasp.ros.runtime import CONNECT_TIMEOUT, import_rospy
 
 QUIET = 0.5
 """[s] without a message after which a stopped recorder takes its topics to be drained and closes the bag."""
 DRAIN_TIMEOUT = 30.0
 """[s] the longest a stopped recorder waits for its topics to go quiet."""
-CONNECT_TIMEOUT = 60.0
-"""[s] the longest the recorder waits to connect to the publishers the master lists."""
 
 
 class _Definition:
@@ -57,38 +55,52 @@ def record(bag: str | os.PathLike[str], topics: Sequence[str], *, ready: Callabl
             signal.signal(signum, lambda *_: stop.set())
     rospy.init_node("synergrasp_recorder", anonymous=True, disable_signals=True)
     partial = partial_path(bag)
-    lock, definitions = threading.Lock(), {}
-    written, last, closed = [0], [time.monotonic()], [False]
     with rosbag.Bag(str(partial), "w") as out:
-        def writer(topic: str) -> Callable[[object], None]:
-            def write(message) -> None:
-                header = message._connection_header
-                with lock:
-                    if closed[0]:
-                        return
-                    definition = definitions.setdefault(topic, _Definition(header))
-                    out.write(topic, (header["type"], message._buff, header["md5sum"], definition),
-                              t=rospy.Time.from_sec(time.time()), raw=True)
-                    written[0] += 1
-                    last[0] = time.monotonic()
-            return write
-
-        subscribers = [rospy.Subscriber(topic, rospy.AnyMsg, writer(topic), queue_size=None, tcp_nodelay=True)
-                       for topic in topics]
+        writer = _Writer(out, rospy)
+        subscribers = [rospy.Subscriber(topic, rospy.AnyMsg, writer.callback(topic), queue_size=None,
+                                        tcp_nodelay=True) for topic in topics]
         _wait_connected(rosgraph.Master(rospy.get_name()), subscribers, 1 if wait_for_publishers else 0)
         if ready is not None:
             ready()
         stop.wait()
         deadline = time.monotonic() + DRAIN_TIMEOUT
-        while time.monotonic() - last[0] < QUIET and time.monotonic() < deadline:
+        while time.monotonic() - writer.last < QUIET and time.monotonic() < deadline:
             time.sleep(QUIET / 5)
         for subscriber in subscribers:
             subscriber.unregister()
-        with lock:
-            closed[0] = True
-            count = written[0]
+        count = writer.close()
     os.replace(partial, bag)
     return count
+
+
+class _Writer:
+    """The messages of every topic into one open bag, one at a time (rospy calls back from a thread per
+    connection): how many were written and when the last came; none after :meth:`close`."""
+
+    def __init__(self, out, rospy) -> None:
+        self._out, self._rospy, self._lock = out, rospy, threading.Lock()
+        self._definitions: dict[str, _Definition] = {}
+        self.written, self.last, self._closed = 0, time.monotonic(), False
+
+    def callback(self, topic: str) -> Callable[[object], None]:
+        """The subscriber callback of ``topic``: writes each message's bytes as they came."""
+        def write(message) -> None:
+            header = message._connection_header
+            with self._lock:
+                if self._closed:
+                    return
+                definition = self._definitions.setdefault(topic, _Definition(header))
+                self._out.write(topic, (header["type"], message._buff, header["md5sum"], definition),
+                                t=self._rospy.Time.from_sec(time.time()), raw=True)
+                self.written += 1
+                self.last = time.monotonic()
+        return write
+
+    def close(self) -> int:
+        """Stop writing; the number of messages written."""
+        with self._lock:
+            self._closed = True
+            return self.written
 
 
 def _wait_connected(master, subscribers: list, least: int) -> None:

@@ -25,6 +25,8 @@ ROS_PYTHONPATH = "/usr/lib/python3/dist-packages"
 INSTALL = ("apt-get install -y ros-core python3-rospy python3-rosbag python3-std-msgs python3-geometry-msgs "
            "python3-sensor-msgs python3-rosgraph-msgs")
 """The Debian packages the ``ros`` commands need."""
+CONNECT_TIMEOUT = 60.0
+"""[s] the longest a node (the experiment's, a recorder) waits for the others to start and connect."""
 MASTER_TIMEOUT = 20.0
 """[s] the longest a master may take to answer after it starts."""
 
