@@ -144,7 +144,9 @@ def test_the_index_is_read_with_its_journal_whose_torn_last_line_is_left_out(tmp
 def test_an_interrupted_dataset_resumes_from_its_finished_chunks_and_equals_one_never_interrupted(tmp_path,
                                                                                                   monkeypatch):
     """Ctrl-C in the second chunk of the first object: the index says partial, its shard keeps chunk 1; the next
-    run solves only what is missing, and every shard equals that of a run in two worker processes."""
+    run solves only what is missing, and every shard equals that of a run never interrupted. At the default chunk
+    size, a run in two worker processes equals one in this process. (A trial's last bit may depend on the size of
+    its chunk, on AVX-512 machines: the reference runs with the test's chunk size.)"""
     from synergrasp.generate import engine
 
     monkeypatch.setattr(engine, "CHUNK_SIZE", 2)
@@ -169,13 +171,17 @@ def test_an_interrupted_dataset_resumes_from_its_finished_chunks_and_equals_one_
     resumed = build_dataset([SPHERE, CYLINDER], tmp_path / "ds", settings, workers=1)
     assert not resumed.interrupted and calls == [[2, 3], [0, 1], [2, 3]]  # the sphere's second chunk, the cylinder
     monkeypatch.setattr(engine, "_solve_chunk", original)
+    build_dataset([SPHERE, CYLINDER], tmp_path / "whole", settings, workers=1)
+    monkeypatch.undo()  # spawned workers see the default chunk size: so does the serial run they are compared with
+    build_dataset([SPHERE, CYLINDER], tmp_path / "serial", settings, workers=1)
     build_dataset([SPHERE, CYLINDER], tmp_path / "parallel", settings, workers=2)
-    for entry in (SPHERE, CYLINDER):
-        ours = read_grasps(shard_path(tmp_path / "ds", entry, "generate"))
-        theirs = read_grasps(shard_path(tmp_path / "parallel", entry, "generate"))
-        assert ours.attrs["complete"] and theirs.attrs["complete"]
-        for column, value in theirs.columns().items():
-            np.testing.assert_array_equal(ours.columns()[column], value, err_msg=column)
+    for ours, theirs in (("ds", "whole"), ("serial", "parallel")):
+        for entry in (SPHERE, CYLINDER):
+            mine = read_grasps(shard_path(tmp_path / ours, entry, "generate"))
+            other = read_grasps(shard_path(tmp_path / theirs, entry, "generate"))
+            assert mine.attrs["complete"] and other.attrs["complete"]
+            for column, value in other.columns().items():
+                np.testing.assert_array_equal(mine.columns()[column], value, err_msg=f"{theirs} {column}")
 
 
 def test_the_learn_stages_fit_one_basis_over_all_objects_and_a_graspable_space_per_object(tmp_path, capsys):
@@ -247,6 +253,59 @@ def test_the_learn_stages_fit_one_basis_over_all_objects_and_a_graspable_space_p
         assert main(["learn", *arguments]) == 2
         error = capsys.readouterr().err.strip()
         assert message in error and "\n" not in error
+
+
+def test_mnn_train_learns_from_a_dataset_one_row_per_object_its_strongest_held_grasp(tmp_path, capsys):
+    """``mnn train DIR``: each object with held grasps gives its largest-epsilon held grasp; its hand synergies are
+    scikit-learn's PCA of every object's held postures, its pose coefficients paper 1's Cartesian synergies of the
+    chosen poses, its inputs the object's size (a mesh's bounding box); the networks predict joints in the hand's
+    limits for an object they did not see."""
+    from sklearn.decomposition import PCA
+
+    from synergrasp.ensemble.files import read_mnn
+    from synergrasp.pipeline.dataset_networks import dataset_robot_grasps
+    from synergrasp.robots import load_robot
+    from synergrasp.spatial import matrix_to_quat
+    from synergrasp.synergy.arm import CartesianSynergies
+
+    (tmp_path / "cube.obj").write_text(CUBE)
+    entries = [ObjectEntry(f"sphere:diameter={d}") for d in (0.06, 0.07, 0.08, 0.09)]
+    entries.append(ObjectEntry(str(tmp_path / "cube.obj")))
+    build_dataset(entries, tmp_path / "ds", DatasetSettings(hand="barrett", trials=8, positions=2, restarts=1),
+                  workers=2)
+    held = [(e, g.select(g.success)) for e in entries
+            for g in [read_grasps(shard_path(tmp_path / "ds", e, "validate"))] if g.success.any()]
+    best = [g.select([int(np.argmax(g.epsilon))]) for _, g in held]
+    table = dataset_robot_grasps(tmp_path / "ds")
+    assert table.columns["object_spec"] == tuple(e.spec for e, _ in held)
+    joints = np.concatenate([b.joints for b in best])
+    np.testing.assert_array_equal(table.columns["hand_motors"], joints)
+    pca = PCA(n_components=3).fit(np.concatenate([g.joints for _, g in held]))
+    np.testing.assert_allclose(np.abs(table.columns["hand_synergies"]), np.abs(pca.transform(joints)), atol=1e-9)
+    position = np.concatenate([b.position for b in best])
+    quaternion = matrix_to_quat(np.concatenate([b.rotation for b in best]))
+    np.testing.assert_allclose(table.columns["arm_synergies"],
+                               CartesianSynergies().fit(position, quaternion).transform(position, quaternion))
+    dimensions = dict(zip(table.columns["object_spec"], table.columns["object_dimensions"]))
+    np.testing.assert_allclose(dimensions[entries[-1].spec], [0.06, 0.06, 0.06])  # the cube: its bounding box
+    np.testing.assert_allclose(dimensions[entries[1].spec], [0.07, 0.07, 0.0])
+    assert table.columns["object_family"] == ("sphere",) * 4 + ("mesh",)
+
+    nets = tmp_path / "nets.h5"
+    assert main(["mnn", "train", str(tmp_path / "ds"), "--out", str(nets), "--nets", "3", "--json"]) == 0
+    capsys.readouterr()
+    networks = read_mnn(nets)
+    hand = load_robot("barrett")
+    assert networks.coupling.joint_names == tuple(hand.joint_names)
+    assert main(["mnn", "predict", str(nets), "--object", "sphere:diameter=0.075", "--grasp", "power", "--json"]) == 0
+    import json
+
+    predicted = json.loads(capsys.readouterr().out)
+    assert predicted["features"] == [0.075, 0.075, 0.0, 0.0]
+    assert hand.within_limits(np.array([predicted["joints"][n] for n in hand.joint_names]))
+    assert main(["mnn", "train", str(tmp_path), "--out", str(tmp_path / "x.h5")]) == 2
+    error = capsys.readouterr().err.strip()
+    assert "no dataset index" in error and "\n" not in error and not (tmp_path / "x.h5").exists()
 
 
 def test_an_object_of_many_trials_is_generated_by_part_tasks_into_the_same_shard(tmp_path, monkeypatch):

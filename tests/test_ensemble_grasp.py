@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from _mnn_data import synthetic_robot_grasps
 
-from synergrasp.ensemble import (evaluate_grasp_networks, grasp_features, grasp_type_bit, held_out_objects,
-                                 predict_grasp, spec_features, train_grasp_networks)
+from synergrasp.ensemble import (HandCoupling, evaluate_grasp_networks, grasp_features, grasp_type_bit,
+                                 held_out_objects, predict_grasp, spec_features, train_grasp_networks)
 from synergrasp.ensemble.files import read_mnn, write_mnn
 from synergrasp.errors import FileFormatError, NotFoundError
 from synergrasp.robots import load_robot
@@ -21,7 +21,7 @@ def grasps():
 
 @pytest.fixture(scope="module")
 def networks(grasps):
-    return train_grasp_networks(grasps, load_robot("schunk_svh"), n_networks=4)
+    return train_grasp_networks(grasps, HandCoupling.from_robot(load_robot("schunk_svh")), n_networks=4)
 
 
 def test_inputs_follow_the_paper():

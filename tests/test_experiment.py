@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from synergrasp.control import QUINTIC_PEAK_SPEED
-from synergrasp.ensemble import GraspPrediction, train_grasp_networks
+from synergrasp.ensemble import GraspPrediction, HandCoupling, train_grasp_networks
 from synergrasp.errors import InvalidParameterError, NotFoundError
 from synergrasp.experiment import (PAPER1_GRASPS, PlanSettings, ReachOptions, plan_grasp, reach_scene,
                                    rest_height, run_experiment, run_reach, seen_in_training, table_scene,
@@ -115,7 +115,7 @@ def test_the_render_counts_the_object_pixels_a_camera_sees():
 
 @pytest.fixture(scope="module")
 def networks():
-    return train_grasp_networks(synthetic_robot_grasps(), load_robot("schunk_svh"), 3)
+    return train_grasp_networks(synthetic_robot_grasps(), HandCoupling.from_robot(load_robot("schunk_svh")), 3)
 
 
 def test_seen_objects_compare_sizes_and_leave_held_out_objects_out(networks):

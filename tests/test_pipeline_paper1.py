@@ -120,11 +120,11 @@ def test_parallel_experiment_equals_the_serial_one(run):
 def test_training_objects_round_trip_through_the_model_file(tmp_path):
     from _mnn_data import synthetic_robot_grasps
 
-    from synergrasp.ensemble import train_grasp_networks
+    from synergrasp.ensemble import HandCoupling, train_grasp_networks
     from synergrasp.robots import load_robot
 
     grasps = synthetic_robot_grasps()
-    networks = train_grasp_networks(grasps, load_robot("schunk_svh"), 2)
+    networks = train_grasp_networks(grasps, HandCoupling.from_robot(load_robot("schunk_svh")), 2)
     specs = grasps.columns["object_spec"]
     held = set(networks.held_out.object_spec)
     assert networks.training_objects == tuple(sorted(set(specs) - held))

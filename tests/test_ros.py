@@ -149,14 +149,15 @@ def test_the_recorder_keeps_every_message_of_a_publisher_faster_than_it_and_clos
 @pytest.fixture(scope="module")
 def model_file(tmp_path_factory) -> Path:
     """A model of three networks trained on the synthetic robot grasp database."""
-    from synergrasp.ensemble import train_grasp_networks
+    from synergrasp.ensemble import HandCoupling, train_grasp_networks
     from synergrasp.ensemble.files import write_mnn
     from synergrasp.robots import load_robot
 
     from _mnn_data import synthetic_robot_grasps
 
     model = tmp_path_factory.mktemp("ros_model") / "mnn.h5"
-    write_mnn(model, train_grasp_networks(synthetic_robot_grasps(), load_robot("schunk_svh"), 3))
+    coupling = HandCoupling.from_robot(load_robot("schunk_svh"))
+    write_mnn(model, train_grasp_networks(synthetic_robot_grasps(), coupling, 3))
     return model
 
 

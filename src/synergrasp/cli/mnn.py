@@ -15,8 +15,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     commands = parser.add_subparsers(dest="mnn_command", metavar="SUBCOMMAND", parser_class=type(parser))
     parser.set_defaults(handler=lambda args: parser.error("choose a subcommand: train, evaluate, predict"))
 
-    train = commands.add_parser("train", help="train the hand and arm ensembles on a robot grasp file")
-    train.add_argument("grasps", help="robot grasp file written by 'synergrasp map'")
+    train = commands.add_parser("train", help="train the hand and arm ensembles on a robot grasp file or a dataset")
+    train.add_argument("grasps", help="robot grasp file written by 'synergrasp map', or a dataset folder written by "
+                                      "'synergrasp dataset' (one row per object: its strongest held grasp)")
     train.add_argument("--out", required=True, help="model file to write (.h5)")
     train.add_argument("--nets", type=int, default=50, help="networks per ensemble (default %(default)s)")
     train.add_argument("--activation", choices=ACTIVATIONS, default="tansig", help="hidden transfer function")
@@ -42,14 +43,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_train(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from synergrasp.ensemble import HandCoupling
     from synergrasp.ensemble.files import write_mnn
-    from synergrasp.io.robot_grasps import read_robot_grasps
     from synergrasp.robots import load_robot
 
-    grasps = read_robot_grasps(args.grasps)
-    networks = train_grasp_networks(grasps, load_robot(str(grasps.attrs.get("hand", "schunk_svh"))), args.nets,
-                                    held_out_fraction=args.held_out, random_state=args.seed,
-                                    activation=args.activation)
+    if Path(args.grasps).is_dir():
+        from synergrasp.pipeline.dataset_networks import dataset_coupling, dataset_robot_grasps
+
+        grasps = dataset_robot_grasps(args.grasps)
+        coupling = dataset_coupling(grasps)
+    else:
+        from synergrasp.io.robot_grasps import read_robot_grasps
+
+        grasps = read_robot_grasps(args.grasps)
+        coupling = HandCoupling.from_robot(load_robot(str(grasps.attrs.get("hand", "schunk_svh"))))
+    networks = train_grasp_networks(grasps, coupling, args.nets, held_out_fraction=args.held_out,
+                                    random_state=args.seed, activation=args.activation)
     write_mnn(args.out, networks)
     usable = len(grasps.held())  # rows whose placed grasp held in physics: the only ones trained on or held out
     summary = {"out": args.out, "networks": args.nets, "training_rows": usable - len(networks.held_out.features),

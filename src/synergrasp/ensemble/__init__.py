@@ -15,7 +15,8 @@ _HOMES = {
     **{name: "grasp_networks" for name in (
         "ARM_OUTPUT_NAMES", "FEATURE_NAMES", "GRASP_TYPE_BITS", "HAND_OUTPUT_NAMES", "PAPER_RATIO", "GraspNetworks",
         "GraspPrediction", "HandCoupling", "HeldOut", "NetworkEvaluation", "evaluate_grasp_networks", "grasp_features",
-        "grasp_type_bit", "held_out_objects", "predict_grasp", "spec_features", "train_grasp_networks")},
+        "grasp_type_bit", "held_out_objects", "object_features", "predict_grasp", "spec_features",
+        "train_grasp_networks")},
     **{name: "levenberg_marquardt" for name in ("STOP_REASONS", "LMResult", "LMSettings", "damped_step", "train_lm")},
     **{name: "network" for name in ("ACTIVATIONS", "Architecture", "forward", "jacobian", "nguyen_widrow")},
     "MinMaxScaling": "scaling",

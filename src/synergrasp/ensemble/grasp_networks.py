@@ -1,8 +1,9 @@
 """Paper 1's multiple neural networks (section 3): object size and grasp type -> hand and arm synergy coefficients.
 
 Inputs (``FEATURE_NAMES``): diameter, height, length [m] and the grasp-type bit (spheres: height = diameter,
-length 0; cylinders: length 0; boxes: diameter = width). The bit is 1 for a precision grasp of a sphere or cylinder
-(0 power) and 1 for a lateral grasp of a box (0 otherwise). Outputs: the hand ensemble gives the 3 SVH motor synergy
+length 0; cylinders: length 0; boxes: diameter = width; any other object, a mesh, is described as its bounding box in
+its own frame, as a box is). The bit is 1 for a precision grasp of a sphere or cylinder (0 power) and 1 for a lateral
+grasp of a box (0 otherwise); a mesh takes power grasps. Outputs: the hand ensemble gives the 3 SVH motor synergy
 coefficients, the arm ensemble alpha_p [m] and alpha_eps [-] (eqs. 6-8). A prediction becomes SVH motors
 (mean + coefficients @ components, clipped to the motor limits), all 20 joints (the MJCF coupling), and the palm pose
 in the object frame (eqs. 6-8).
@@ -21,7 +22,7 @@ import numpy as np
 
 from synergrasp._validation import check_fits_in_memory, check_int, check_positive
 from synergrasp.errors import InvalidParameterError, NotFoundError
-from synergrasp.objects import Box, Cylinder, Sphere, parse_spec
+from synergrasp.objects import Box, Cylinder, GraspObject, Sphere, get_object
 
 if TYPE_CHECKING:  # the ensemble itself never needs MuJoCo; scikit-learn only where it trains or predicts
     from synergrasp.ensemble.estimator import EnsembleRegressor
@@ -37,6 +38,7 @@ GRASP_TYPE_BITS: dict[str, dict[str, int]] = {
     "sphere": {"power": 0, "precision": 1},
     "cylinder": {"power": 0, "precision": 1},
     "box": {"lateral": 1, "power": 0, "precision": 0},
+    "mesh": {"power": 0},
 }
 """The grasp types each family takes, and their input bit (paper 1, section 3)."""
 PRIMARY_DIMENSION = {"sphere": 0, "cylinder": 0, "box": 2}
@@ -58,19 +60,21 @@ def grasp_type_bit(family: str, grasp_type: str) -> int:
     return bits[grasp_type]
 
 
-def spec_features(spec: str, grasp_type: str) -> np.ndarray:
-    """The network inputs (4,) [m, m, m, -] of object ``spec`` (e.g. ``cylinder:diameter=0.05,height=0.2``)."""
-    family = spec.partition(":")[0].strip()
-    shape = parse_spec(spec)
-    if isinstance(shape, Sphere):
-        dimensions = (2 * shape.radius, 2 * shape.radius, 0.0)
-    elif isinstance(shape, Cylinder):
-        dimensions = (2 * shape.radius, shape.height, 0.0)
-    elif isinstance(shape, Box):
-        length, width, height = (2 * h for h in shape.half_extents)
-        dimensions = (width, height, length)
-    else:  # pragma: no cover - parse_spec builds only these families
-        raise NotFoundError("object family", family, GRASP_TYPE_BITS)
+def object_features(obj: GraspObject) -> tuple[str, np.ndarray]:
+    """The family (a ``GRASP_TYPE_BITS`` key) and the size features (3,) diameter, height, length [m] of an object
+    (module docstring): a sphere's, cylinder's or box's from its dimensions, anything else's from its bounding box."""
+    if isinstance(obj, Sphere):
+        return "sphere", np.array([2 * obj.radius, 2 * obj.radius, 0.0])
+    if isinstance(obj, Cylinder):
+        return "cylinder", np.array([2 * obj.radius, obj.height, 0.0])
+    length, width, height = 2 * np.asarray(obj.half_extents) if isinstance(obj, Box) else obj.aabb.extents
+    return ("box" if isinstance(obj, Box) else "mesh"), np.array([width, height, length])
+
+
+def spec_features(spec: str | GraspObject, grasp_type: str) -> np.ndarray:
+    """The network inputs (4,) [m, m, m, -] of object ``spec`` (e.g. ``cylinder:diameter=0.05,height=0.2``, a mesh
+    path, or a loaded object) for ``grasp_type``."""
+    family, dimensions = object_features(get_object(spec))
     return np.array([*dimensions, grasp_type_bit(family, grasp_type)], dtype=np.float64)
 
 
@@ -125,6 +129,14 @@ class HandCoupling:
         names = tuple(model.actuator_names)
         return cls(names, tuple(model.joint_names), order, np.array(model.coupling), np.array(model.coupling_offset),
                    model.actuated_lower[order], model.actuated_upper[order])
+
+    @classmethod
+    def joint_space(cls, model: RobotModel) -> HandCoupling:
+        """The identity coupling over a hand's joints: its "motors" are its joint angles, within their limits (for
+        synergies fitted on joint postures, as a dataset's are)."""
+        n = len(model.joint_names)
+        return cls(tuple(model.joint_names), tuple(model.joint_names), np.arange(n), np.eye(n), np.zeros(n),
+                   np.array(model.joint_lower, dtype=np.float64), np.array(model.joint_upper, dtype=np.float64))
 
     def joints(self, motors: np.ndarray) -> np.ndarray:
         """Joint angles (batch, nj) [rad] from motor values (batch, nu) [rad], after clipping to the limits."""
@@ -216,14 +228,14 @@ class GraspPrediction:
     arm_spread: np.ndarray
 
 
-def train_grasp_networks(grasps: RobotGrasps, hand: RobotModel, n_networks: int = 50, *,
+def train_grasp_networks(grasps: RobotGrasps, coupling: HandCoupling, n_networks: int = 50, *,
                          held_out_fraction: float = HELD_OUT_FRACTION, random_state: int = 0,
                          activation: str = "tansig", hidden: Sequence[int] = (10, 10)) -> GraspNetworks:
     """Train the hand and arm ensembles on a robot grasp database, its held-out objects left out.
 
     Only the rows whose placed grasp held in physics are used (``RobotGrasps.held``): a grasp the robot hand cannot
-    execute is no example to learn from. ``hand`` is the loaded robot hand the database was mapped onto (its coupling
-    goes into the result).
+    execute is no example to learn from. ``coupling`` turns the hand synergies' space into joint angles
+    (``HandCoupling.from_robot`` of the robot hand the database was mapped onto); it goes into the result.
     """
     check_fits_in_memory("n_networks", check_int("n_networks", n_networks, minimum=1), NETWORK_BYTES)
     grasps = grasps.held()
@@ -251,7 +263,7 @@ def train_grasp_networks(grasps: RobotGrasps, hand: RobotModel, n_networks: int 
                        targets["arm"][test])
     training = tuple(sorted({s for s, t in zip(specs, test) if not t}))
     return GraspNetworks(ensembles["hand"], ensembles["arm"], hand_synergies, arm_synergies,
-                         HandCoupling.from_robot(hand), held_out, str(attrs.get("hand", "")), str(attrs.get("arm", "")),
+                         coupling, held_out, str(attrs.get("hand", "")), str(attrs.get("arm", "")),
                          training)
 
 

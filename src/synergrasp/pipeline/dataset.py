@@ -33,6 +33,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 
@@ -48,6 +49,11 @@ from synergrasp.objects.collection import ObjectEntry
 from synergrasp.parallel import ray_address, run_ray_tasks, run_tasks
 from synergrasp.pipeline.ledger import step_key
 from synergrasp.sim.options import ValidationOptions
+
+if TYPE_CHECKING:
+    from synergrasp.grasp.record import GraspSet
+
+T = TypeVar("T")
 
 STAGES = ("generate", "validate", "learn", "synthesize")
 """The stages of a dataset, in order; each reads the shard of the one before."""
@@ -610,29 +616,42 @@ def learn_dataset(folder: str | os.PathLike[str], learning: LearnSettings = Lear
     return run.result()
 
 
+def training_sets(folder: Path, index: DatasetIndex | _Run, entries: Sequence[ObjectEntry], rows: str,
+                  keep: Callable[[GraspSet], T]) -> tuple[list[tuple[ObjectEntry, str, T]], list[IndexRow]]:
+    """What ``keep`` takes of the training rows (``rows``: ``LEARN_ROWS``) of every object of ``entries`` whose
+    validate stage in ``index`` is done, each with its entry and that stage's settings hash, in the order of
+    ``entries`` (one object's rows in memory at a time); and a failed learn row for each such object that has no
+    rows to learn from.
+
+    Raises:
+        InvalidParameterError: no object has such rows.
+    """
+    sets, failures = [], []
+    for entry in entries:
+        validated = index.row(entry.key, "validate")
+        if validated is None or validated.status != "done":
+            continue
+        try:
+            sets.append((entry, validated.settings, keep(_training_rows(folder, entry, rows))))
+        except (InvalidParameterError, FileFormatError) as error:
+            failures.append(_failed(entry, "learn", "", error))
+    if not sets:
+        raise InvalidParameterError(f"The dataset in {folder} must have an object with {rows} validated grasps to "
+                                    "learn from. Got none.")
+    return sets, failures
+
+
 def _learn_objects(run: _Run, entries: Sequence[ObjectEntry], stages: tuple[str, ...]) -> None:
     """The learn stages of ``entries``: the hand's synergy basis over the training rows of every object whose
     validate stage is done (an object with no such rows gets a failed learn row), then each object's stages."""
     from synergrasp.synergy import SynergyBasis
 
     learning = run.settings.learning
-    sources, joints, failures = [], [], []
-    for entry in entries:
-        validated = run.row(entry.key, "validate")
-        if validated is None or validated.status != "done":
-            continue
-        try:
-            joints.append(_training_rows(run.folder, entry, learning.rows).joints)
-            sources.append((entry, validated.settings))
-        except (InvalidParameterError, FileFormatError) as error:
-            failures.append(_failed(entry, "learn", "", error))
-    if not sources:
-        raise InvalidParameterError(f"The dataset in {run.folder} must have an object with {learning.rows} "
-                                    "validated grasps to learn from. Got none.")
-    basis = SynergyBasis(n_synergies=learning.synergies).fit(np.concatenate(joints))
-    basis_key = learning.basis_key([key for _, key in sources])
+    sets, failures = training_sets(run.folder, run, entries, learning.rows, lambda grasps: grasps.joints)
+    basis = SynergyBasis(n_synergies=learning.synergies).fit(np.concatenate([joints for *_, joints in sets]))
+    basis_key = learning.basis_key([key for _, key, _ in sets])
     tasks = []
-    for entry, validated in sources:
+    for entry, validated, _ in sets:
         keys, todo = learning.keys(basis_key, validated), []
         for stage in stages:
             if todo or _kept(run.row(entry.key, stage), run.folder, keys[stage]) is None:

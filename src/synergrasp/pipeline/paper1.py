@@ -21,7 +21,7 @@ from synergrasp.atomic import atomic_open
 from synergrasp.demonstration.synthetic import demonstration_plan, synthesize_demonstrations
 from synergrasp.ensemble import PAPER_RATIO, GraspNetworks, NetworkEvaluation, evaluate_grasp_networks
 from synergrasp.ensemble.files import read_mnn, write_mnn
-from synergrasp.ensemble.grasp_networks import HELD_OUT_FRACTION, train_grasp_networks
+from synergrasp.ensemble.grasp_networks import HELD_OUT_FRACTION, HandCoupling, train_grasp_networks
 from synergrasp.errors import FileFormatError
 from synergrasp.experiment.paper1 import PAPER1_GRASPS, ExperimentGrasp, ExperimentResult, run_experiment
 from synergrasp.experiment.reach import ReachOptions, reach_scene, run_reach
@@ -138,7 +138,8 @@ def _networks(path: Path, grasps: RobotGrasps, s: Paper1Settings, log: Console, 
             pass
     log(f"networks: {s.networks} hand and {s.networks} arm networks on the {len(grasps.held())} mapped grasps that "
         "hold in physics")
-    networks = train_grasp_networks(grasps, load_robot(str(grasps.attrs.get("hand", "schunk_svh"))), s.networks,
+    coupling = HandCoupling.from_robot(load_robot(str(grasps.attrs.get("hand", "schunk_svh"))))
+    networks = train_grasp_networks(grasps, coupling, s.networks,
                                     held_out_fraction=s.held_out, random_state=s.seed)
     write_mnn(path, networks)
     ledger.record(path, key)
