@@ -140,3 +140,52 @@ def test_ctrl_c_while_the_command_line_is_built_is_one_line_and_exit_130(monkeyp
     monkeypatch.setattr(cli_main, "build_parser", interrupted)
     assert cli_main.main(["generate", "--out", "g.h5"]) == 130
     assert capsys.readouterr().err == "synergrasp: interrupted\n"
+
+
+def _grasp_file(path, rows: int = 6, **names):
+    from dataclasses import replace
+
+    from synergrasp.io import write_grasps
+    from test_io import make_grasps
+
+    grasps = make_grasps(max(rows, 1), optional=False)
+    write_grasps(path, replace(grasps.select(slice(0, rows)), **names))
+    return path
+
+
+@pytest.mark.parametrize("command", [["evaluate", "{file}"], ["validate", "{file}", "--out", "{out}"],
+                                     ["learn", "{file}", "--out", "{out}"]])
+def test_a_grasp_file_with_no_rows_or_a_hand_or_object_that_is_not_there_is_refused(tmp_path, capsys, command):
+    cases = {"empty.h5": ({"rows": 0}, "holds no grasps"),
+             "no_hand.h5": ({"hand": "no_such_hand"}, "no_such_hand"),
+             "no_object.h5": ({"object": "no_such_object"}, "no_such_object")}
+    for name, (change, message) in cases.items():
+        path = _grasp_file(tmp_path / name, **change)
+        out = tmp_path / "out.h5"
+        _refused(capsys, [part.format(file=path, out=out) for part in command], message)
+        assert not out.exists()
+
+
+def test_a_demonstration_naming_no_object_and_robot_grasps_of_the_wrong_shape_are_refused(tmp_path, capsys):
+    import h5py
+
+    from synergrasp.demonstration.synthetic import synthesize_demonstrations
+    from synergrasp.io._hdf5 import stamp_checksum
+    from synergrasp.io.robot_grasps import write_robot_grasps
+
+    from _mnn_data import synthetic_robot_grasps
+
+    hand_file, _ = synthesize_demonstrations(tmp_path / "demo", n_subjects=1, seed=1, n_demonstrations=2)
+    with h5py.File(hand_file, "r+") as handle:  # as a faulty writer would have written it: checksum and all
+        specs = handle["object_spec"][()]
+        specs[0] = b"teapot:spout=2"
+        handle["object_spec"][...] = specs
+    stamp_checksum(hand_file)
+    _refused(capsys, ["inspect", str(hand_file)], "unknown object family 'teapot'")
+    _refused(capsys, ["map", str(hand_file.parent), "--out", str(tmp_path / "rg.h5")], "unknown object family 'teapot'")
+    grasps = synthetic_robot_grasps()
+    columns = {**grasps.columns, "hand_synergies": grasps.columns["hand_synergies"][:, :2]}
+    write_robot_grasps(tmp_path / "rg.h5", type(grasps)(columns, grasps.attrs))
+    _refused(capsys, ["mnn", "train", str(tmp_path / "rg.h5"), "--out", str(tmp_path / "n.h5")],
+             "'hand_synergies' column must have shape (50, 3)")
+    assert not (tmp_path / "n.h5").exists()

@@ -418,3 +418,38 @@ def test_failed_model_write_keeps_existing_file(tmp_path, monkeypatch):
     with pytest.raises(OSError, match="full"):
         write_model(path, make_model(seed=2))
     assert path.read_bytes() == before and temporary_files(tmp_path) == []
+
+
+def test_a_file_starts_with_the_checksum_of_the_rest_and_a_damaged_one_is_refused_in_one_line(tmp_path):
+    """What synergrasp writes carries a CRC-32 of itself in HDF5's user block; a file edited since (h5py) is read
+    after a child process has read it whole; one that kills that process, or is cut short, is refused."""
+    import zlib
+
+    from synergrasp.io import _hdf5
+
+    path = tmp_path / "g.h5"
+    write_grasps(path, make_grasps())
+    data = path.read_bytes()
+    block = data[:_hdf5.USER_BLOCK].rstrip(b"\0").decode().rstrip("\n")
+    assert block == f"synergrasp-checksum crc32={zlib.crc32(data[_hdf5.USER_BLOCK:]):08x} " \
+                    f"length={len(data) - _hdf5.USER_BLOCK}"
+    assert _hdf5._checksum_matches(path)
+    edit(path, lambda handle: handle.attrs.__setitem__("note", "edited with h5py"))
+    assert not _hdf5._checksum_matches(path)
+    assert read_grasps(path).attrs["note"] == "edited with h5py"  # through the child's read
+    short = tmp_path / "short.h5"
+    short.write_bytes(data[: len(data) // 2])
+    with pytest.raises(FileFormatError) as error:
+        read_grasps(short)
+    assert str(error.value).startswith(f"{short}: ") and "\n" not in str(error.value)
+
+
+def test_a_file_that_crashes_the_reading_process_is_refused_in_one_line(tmp_path, monkeypatch):
+    from synergrasp.io import _hdf5
+
+    path = tmp_path / "g.h5"
+    write_grasps(path, make_grasps())
+    edit(path, lambda handle: handle.attrs.__setitem__("note", "edited"))
+    monkeypatch.setattr(_hdf5, "_PROBE", "import os, signal; os.kill(os.getpid(), signal.SIGSEGV)")
+    with pytest.raises(FileFormatError, match=r"g\.h5: damaged: it crashes HDF5$"):
+        read_grasps(path)

@@ -43,16 +43,11 @@ def print_evaluation(table: dict, first_rows: list[tuple[str, object]] = ()) -> 
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
+    from synergrasp.cli.inputs import read_grasp_input
     from synergrasp.graspable.tables import evaluation_table, recheck_grasps
-    from synergrasp.io import read_grasps
-    from synergrasp.robots import load_robot
 
-    grasps = read_grasps(args.grasps)
-    hand = load_robot(grasps.hand)
+    grasps, hand, obj = read_grasp_input(args.grasps)
     if args.recheck:
-        from synergrasp.objects import get_object
-
-        obj = get_object(grasps.object)
         with progress("exact checks", len(grasps), quiet=args.quiet or args.json) as bar:
             grasps = recheck_grasps(grasps, hand, obj, on_checked=bar.update)
     table = evaluation_table(grasps, hand)

@@ -100,14 +100,15 @@ def run_learn(args: argparse.Namespace) -> int:
     from synergrasp.graspable.files import model_to_data
     from synergrasp.graspable.learning import learn_grasp_model, learn_summary, training_rows
     from synergrasp.graspable.paper import DEFAULT_COMPONENT_RANGE, PAPER_SYNERGIES
-    from synergrasp.io import read_grasps, write_model
+    from synergrasp.cli.inputs import read_grasp_input
+    from synergrasp.io import write_model
 
     if args.method == "gmr" and args.synergies is not None:
         raise InvalidParameterError("The '--synergies' option applies to --method synergy only. Got --method gmr.")
     if args.components != "auto" and args.component_range is not None:
         raise InvalidParameterError("The '--component-range' option applies to --components auto only. "
                                     f"Got --components {args.components}.")
-    grasps = read_grasps(args.grasps)
+    grasps, _, _ = read_grasp_input(args.grasps)  # the model names the hand and object: they must load
     with progress("mixtures fitted", 0, quiet=args.quiet or args.json) as bar:
         model = learn_grasp_model(
             grasps,

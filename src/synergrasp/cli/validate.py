@@ -89,9 +89,8 @@ _SYNERGRASP_ONLY = ("friction", "mass", "condim", "test_time", "max_translation"
 
 
 def run_validate(args: argparse.Namespace) -> int:
-    from synergrasp.io import read_grasps, write_grasps
-    from synergrasp.objects import get_object
-    from synergrasp.robots import load_robot
+    from synergrasp.cli.inputs import read_grasp_input
+    from synergrasp.io import write_grasps
 
     if args.protocol == "dexgraspbench":
         given = [f"--{name.replace('_', '-')}" for name in _SYNERGRASP_ONLY
@@ -100,9 +99,7 @@ def run_validate(args: argparse.Namespace) -> int:
             raise InvalidParameterError(f"{', '.join(given)}: options of the synergrasp protocol; the "
                                         "dexgraspbench protocol has the benchmark's fixed settings")
     options = _options(args) if args.protocol != "dexgraspbench" else None  # checked before any file is read
-    grasps = read_grasps(args.file)
-    hand = load_robot(args.hand or grasps.hand)
-    obj = get_object(args.object or grasps.object)
+    grasps, hand, obj = read_grasp_input(args.file, hand=args.hand, obj=args.object)
     with progress("validate", len(grasps), quiet=args.quiet or args.json) as bar:
         if args.protocol == "dexgraspbench":
             from synergrasp.sim.dexgraspbench import benchmark_grasp_set

@@ -89,8 +89,16 @@ def _group(handle: h5py.File, name: str) -> h5py.Group:
     return handle[name]
 
 
+_MAY_BE_NAN = ("train_mse", "validation_mse")
+"""Datasets where NaN means "not measured" (a network trained without validation rows)."""
+_MAY_BE_INFINITE = ("motor_lower", "motor_upper")
+"""Datasets where an infinity means "no limit"."""
+
+
 def _arrays(group: h5py.Group, strings: tuple[str, ...] = ()) -> dict:
-    return {name: read_strings(data) if name in strings else read_array(data) for name, data in group.items()}
+    return {name: read_strings(data) if name in strings else
+            read_array(data, allow_nan=name in _MAY_BE_NAN, allow_infinite=name in _MAY_BE_INFINITE)
+            for name, data in group.items()}
 
 
 def _read(handle: h5py.File) -> GraspNetworks:

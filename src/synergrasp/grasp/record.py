@@ -50,8 +50,11 @@ _COLUMN_SPECS: dict[str, tuple[str, tuple[object, ...]]] = {
     "squeeze_rotation": ("float", (3, 3)),
     "squeeze_joints": ("float", ("nj",)),
 }
-_FINITE_COLUMNS = ("position", "rotation", "joints", "epsilon", "volume", "penetration", "init_position",
-                   "init_rotation", *POSTURE_COLUMNS)
+PHYSICS_PREFIX = "sim_"
+"""Prefix of the file attributes and extra columns a physics test writes (replaced by the next test's); an
+infinity in such a column is a measure that does not apply (a grasp the test did not run)."""
+_FINITE_COLUMNS = ("position", "rotation", "joints", "epsilon", "volume", "penetration", "synergies", "init_position",
+                   "init_rotation", "log_likelihood", *POSTURE_COLUMNS)
 _ROTATION_COLUMNS = ("rotation", "init_rotation", "pregrasp_rotation", "squeeze_rotation")
 
 

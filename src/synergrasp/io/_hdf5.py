@@ -1,9 +1,21 @@
-"""HDF5 helpers shared by the file formats: opening with clear errors, strings, attributes, format checks."""
+"""HDF5 helpers shared by the file formats: opening with clear errors, strings, attributes, format checks.
+
+A damaged HDF5 file can crash the HDF5 library itself (a segmentation fault while reading a mangled attribute),
+which no ``try`` can catch. So every file synergrasp writes starts with a checksum block: HDF5's user block
+(:data:`USER_BLOCK` bytes that the library leaves alone) holds :data:`CHECKSUM_MAGIC`, the CRC-32 and the length of
+the rest of the file. A reader checks it before HDF5 sees the file. A file whose checksum does not match (damaged,
+or edited since, with h5py say) or that has none (another program's, or written before the block existed) is first
+read whole by a child process (:func:`_probe_in_child`); only a file that process reads without dying is opened
+here. Any error HDF5 raises while a file is read is a one-line :class:`FileFormatError`.
+"""
 
 from __future__ import annotations
 
 import contextlib
 import os
+import subprocess
+import sys
+import zlib
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -12,7 +24,7 @@ import h5py
 import numpy as np
 
 from synergrasp.atomic import atomic_path
-from synergrasp.errors import FileFormatError, InvalidParameterError
+from synergrasp.errors import FileFormatError, InvalidParameterError, SynergraspError
 
 FORMAT_ATTR = "format"
 VERSION_ATTR = "version"
@@ -23,44 +35,110 @@ def file_error(path: str | os.PathLike[str], problem: str) -> FileFormatError:
     return FileFormatError(f"{os.fspath(path)}: {' '.join(str(problem).split())}")
 
 
+USER_BLOCK = 512
+"""[bytes] the HDF5 user block at the start of every file synergrasp writes: the checksum block."""
+CHECKSUM_MAGIC = b"synergrasp-checksum"
+"""How the checksum block starts: ``synergrasp-checksum crc32=XXXXXXXX length=N`` and NUL padding."""
+PROBE_TIMEOUT = 120.0
+"""[s] the longest the child process may take to read an unverified file."""
+_PROBE = """import sys, h5py
+def visit(name, node):
+    dict(node.attrs)
+    if isinstance(node, h5py.Dataset):
+        node[()]
+with h5py.File(sys.argv[1], "r") as handle:
+    dict(handle.attrs)
+    handle.visititems(visit)
+"""
+_HDF5_ERRORS = (RuntimeError, KeyError, OSError, ValueError, TypeError, AttributeError, IndexError)
+"""What h5py raises on a damaged file (and what our readers then raise on the half-read values)."""
+
+
+def stamp_checksum(path: str | os.PathLike[str]) -> None:
+    """Write the checksum block of the HDF5 file at ``path`` (made with ``userblock_size=USER_BLOCK``)."""
+    with open(path, "r+b") as stream:
+        stream.seek(USER_BLOCK)
+        body = stream.read()
+        block = CHECKSUM_MAGIC + f" crc32={zlib.crc32(body):08x} length={len(body)}\n".encode()
+        stream.seek(0)
+        stream.write(block.ljust(USER_BLOCK, b"\0"))
+
+
+def _checksum_matches(path: Path) -> bool:
+    """True when the file starts with a checksum block that matches the rest of it."""
+    with open(path, "rb") as stream:
+        block = stream.read(USER_BLOCK)
+        try:
+            fields = dict(item.split(b"=", 1) for item in block.rstrip(b"\0").split()[1:])
+            crc, length = int(fields[b"crc32"], 16), int(fields[b"length"])
+        except (ValueError, KeyError):
+            return False
+        body = stream.read()
+    return block.startswith(CHECKSUM_MAGIC) and len(body) == length and zlib.crc32(body) == crc
+
+
+def _probe_in_child(path: Path) -> None:
+    """Read every attribute and dataset of ``path`` in a child process; FileFormatError if it dies or fails."""
+    try:
+        result = subprocess.run([sys.executable, "-c", _PROBE, os.fspath(path)], capture_output=True, text=True,
+                                timeout=PROBE_TIMEOUT, stdin=subprocess.DEVNULL)
+    except subprocess.TimeoutExpired:
+        raise file_error(path, f"damaged: reading it took more than {PROBE_TIMEOUT:g} s") from None
+    if result.returncode:
+        lines = result.stderr.strip().splitlines()
+        why = f"HDF5 cannot read it ({lines[-1]})" if result.returncode > 0 and lines else "it crashes HDF5"
+        raise file_error(path, f"damaged: {why}")
+
+
 @contextlib.contextmanager
 def open_for_reading(path: str | os.PathLike[str], file_format: str, version: int) -> Iterator[h5py.File]:
-    """Open an HDF5 file of the given format and version for reading.
+    """Open an HDF5 file of the given format and version for reading (its checksum checked: module docstring).
 
     Raises:
-        FileFormatError: missing file, not HDF5, another format, or a newer or invalid version.
+        FileFormatError: missing file, not HDF5, damaged, another format, or a newer or invalid version; any error
+            HDF5 raises while the file is read in the ``with`` block.
     """
     path = Path(path)
     if not path.is_file():
         raise file_error(path, "no such file")
     if not h5py.is_hdf5(path):
         raise file_error(path, "not an HDF5 file")
+    if not _checksum_matches(path):
+        _probe_in_child(path)
     try:
         handle = h5py.File(path, "r")
     except OSError as error:
         raise file_error(path, f"cannot be opened as HDF5 ({error})") from None
     with handle:
-        found = read_attr(handle, FORMAT_ATTR)
-        if found != file_format:
-            what = "has no 'format' attribute" if found is None else f"has format {found!r}"
-            raise file_error(path, f"not a {file_format} file ({what})")
-        found_version = read_attr(handle, VERSION_ATTR)
-        if isinstance(found_version, bool) or not isinstance(found_version, int):
-            raise file_error(path, f"attribute 'version' must be an integer, got {found_version!r}")
-        if found_version != version:
-            raise file_error(path, f"{file_format} version {found_version} is not supported (this synergrasp reads "
-                                   f"version {version})")
-        yield handle
+        try:
+            found = read_attr(handle, FORMAT_ATTR)
+            if found != file_format:
+                what = "has no 'format' attribute" if found is None else f"has format {found!r}"
+                raise file_error(path, f"not a {file_format} file ({what})")
+            found_version = read_attr(handle, VERSION_ATTR)
+            if isinstance(found_version, bool) or not isinstance(found_version, int):
+                raise file_error(path, f"attribute 'version' must be an integer, got {found_version!r}")
+            if found_version != version:
+                raise file_error(path, f"{file_format} version {found_version} is not supported (this synergrasp "
+                                       f"reads version {version})")
+            yield handle
+        except SynergraspError:
+            raise
+        except _HDF5_ERRORS as error:
+            raise file_error(path, f"damaged or not a valid {file_format} file ({type(error).__name__}: "
+                                   f"{error})") from None
 
 
 @contextlib.contextmanager
 def open_for_writing(path: str | os.PathLike[str], file_format: str, version: int) -> Iterator[h5py.File]:
-    """Create an HDF5 file atomically (see :func:`~synergrasp.atomic.atomic_path`) with its format attributes."""
+    """Create an HDF5 file atomically (see :func:`~synergrasp.atomic.atomic_path`) with its format attributes and
+    its checksum block."""
     with atomic_path(path) as temporary:
-        with h5py.File(temporary, "w") as handle:
+        with h5py.File(temporary, "w", userblock_size=USER_BLOCK) as handle:
             handle.attrs[FORMAT_ATTR] = file_format
             handle.attrs[VERSION_ATTR] = version
             yield handle
+        stamp_checksum(temporary)
 
 
 def _attr_value(value: Any) -> Any:
@@ -136,9 +214,20 @@ def read_strings(dataset: h5py.Dataset) -> tuple[str, ...]:
     return tuple(dataset.asstr()[()].tolist()) if len(dataset) else ()
 
 
-def read_array(dataset: h5py.Dataset) -> np.ndarray:
-    """A numeric or boolean dataset as a NumPy array."""
+def read_array(dataset: h5py.Dataset, *, allow_nan: bool = False, allow_infinite: bool = False) -> np.ndarray:
+    """A numeric or boolean dataset as a NumPy array; InvalidParameterError for another dtype, and for a NaN or an
+    infinity unless the caller allows them (a value a format defines as "not known" or "no limit")."""
     if dataset.dtype.kind not in "biuf":
         raise InvalidParameterError(f"The {dataset.name!r} dataset must be numeric or boolean. "
                                     f"Got dtype {dataset.dtype} instead.")
-    return dataset[()]
+    array = dataset[()]
+    if array.dtype.kind == "f":
+        bad = (np.zeros(array.shape, dtype=bool) if allow_nan else np.isnan(array)) | (
+            np.zeros(array.shape, dtype=bool) if allow_infinite else np.isinf(array))
+        if bad.any():
+            where = f" at row {int(np.argwhere(bad)[0, 0])}" if array.ndim else ""
+            value = array[tuple(np.argwhere(bad)[0])] if array.ndim else array
+            allowed = " (or infinite)" if allow_infinite else " (or NaN)" if allow_nan else ""
+            raise InvalidParameterError(f"The {dataset.name.lstrip('/')!r} dataset must be finite{allowed}. Got "
+                                        f"{value}{where} instead.")
+    return array

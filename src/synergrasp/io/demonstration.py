@@ -11,9 +11,10 @@ from dataclasses import fields
 
 import numpy as np
 
-from synergrasp.errors import InvalidParameterError
+from synergrasp.errors import InvalidParameterError, NotFoundError
 from synergrasp.io._hdf5 import file_error, open_for_reading, open_for_writing, read_array, read_strings, write_strings
 from synergrasp.io.recording import FINGERTIP_NAMES, HandRecording
+from synergrasp.objects import parse_spec
 
 HAND_RECORDING_FORMAT = "synergrasp.hand_demonstrations"
 HAND_RECORDING_VERSION = 1
@@ -40,7 +41,8 @@ def read_hand_recording(path: str | os.PathLike[str]) -> HandRecording:
     """Read a hand demonstration file.
 
     Raises:
-        FileFormatError: not such a file, a missing dataset, or arrays of inconsistent shapes (one line, with the path).
+        FileFormatError: not such a file, a missing dataset, arrays of inconsistent shapes, a number that is not
+            finite, or an object spec that names no object (one line, with the path).
     """
     with open_for_reading(path, HAND_RECORDING_FORMAT, HAND_RECORDING_VERSION) as handle:
         values = {}
@@ -52,6 +54,8 @@ def read_hand_recording(path: str | os.PathLike[str]) -> HandRecording:
                     raise file_error(path, f"missing dataset {field.name!r}")
                 dataset = handle[field.name]
                 values[field.name] = read_strings(dataset) if field.name in _STRING_FIELDS else read_array(dataset)
+            for spec in dict.fromkeys(values["object_spec"]):  # every object a demonstration names must be one
+                parse_spec(spec)
             return HandRecording(**values)
-        except InvalidParameterError as error:
+        except (InvalidParameterError, NotFoundError) as error:
             raise file_error(path, str(error)) from None

@@ -24,6 +24,7 @@ import h5py
 from synergrasp.errors import InvalidParameterError
 from synergrasp.grasp.record import (
     OPTIONAL_COLUMNS,
+    PHYSICS_PREFIX,
     REQUIRED_COLUMNS,
     RESERVED_NAMES,
     GraspSet,
@@ -106,8 +107,8 @@ def read_grasps(path: str | os.PathLike[str]) -> GraspSet:
                     raise file_error(path, f"dataset {name!r} is missing")
             standard = {name: read_array(handle[name]) for name in (*REQUIRED_COLUMNS, *OPTIONAL_COLUMNS)
                         if isinstance(handle.get(name), h5py.Dataset)}
-            extra = {name: read_array(node) for name, node in handle.items()
-                     if name not in RESERVED_NAMES and isinstance(node, h5py.Dataset)}
+            extra = {name: read_array(node, allow_infinite=name.startswith(PHYSICS_PREFIX))
+                     for name, node in handle.items() if name not in RESERVED_NAMES and isinstance(node, h5py.Dataset)}
             return GraspSet(**names, joint_names=read_strings(handle["joint_names"]), **standard, extra=extra,
                             attrs=read_attrs(handle, skip=_RESERVED_ATTRS))
         except InvalidParameterError as error:

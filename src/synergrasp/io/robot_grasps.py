@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from synergrasp.errors import InvalidParameterError
 from synergrasp.io._hdf5 import (file_error, open_for_reading, open_for_writing, read_array, read_attrs, read_strings,
                                  write_strings)
 from synergrasp.io.paths import resolved_spec, stored_spec
@@ -67,14 +68,57 @@ def write_robot_grasps(path: str | os.PathLike[str], grasps: RobotGrasps) -> Non
                 handle.attrs[name] = value
 
 
+ROW_SHAPES = {"object_dimensions": (3,), "grasp_type_bit": (), "palm_position": (3,), "palm_quaternion": (4,),
+              "arm_synergies": (2,)}
+"""The shape of a row of the columns whose shape the format fixes (``arm_synergies``: alpha_p, alpha_eps); a row
+of ``hand_synergies`` and of ``hand_motors`` has the shape of the hand basis's components (synergies, motors)."""
+
+
+BASIS_ATTRS = {"hand_synergy_mean": ("motors",), "hand_synergy_components": ("synergies", "motors"),
+               "hand_synergy_explained_variance": ("synergies",),
+               "hand_synergy_explained_variance_ratio": ("synergies",),
+               **{f"arm_synergy_{part}_{name}": shape for part in ("position", "orientation")
+                  for name, shape in (("mean", (3,)), ("components", (3, 3)), ("variance_ratio", (3,)))}}
+"""The synergy bases every robot grasp file holds, as attributes, and their shapes (``arm_synergy_orientation_
+reference`` (4,) is optional: files written before it existed have the identity)."""
+
+
+def _check_columns(columns: dict, attrs: dict) -> None:
+    """InvalidParameterError unless the bases are all there, every column has one row per grasp, of its shape, and
+    the attrs' numbers are finite."""
+    n = len(columns["grasp_type"])
+    components = np.shape(attrs.get("hand_synergy_components"))
+    sizes = dict(zip(("synergies", "motors"), components)) if len(components) == 2 else {}
+    for name, shape in {**BASIS_ATTRS, "arm_synergy_orientation_reference": (4,)}.items():
+        expected = tuple(sizes.get(size, -1) if isinstance(size, str) else size for size in shape)
+        if (name in attrs or name in BASIS_ATTRS) and np.shape(attrs.get(name)) != expected:
+            raise InvalidParameterError(f"The {name!r} attribute must have shape {expected}. Got "
+                                        f"{np.shape(attrs[name]) if name in attrs else 'none'} instead.")
+    shapes = {**ROW_SHAPES, "hand_synergies": components[:1], "hand_motors": components[1:]}
+    for name, value in columns.items():
+        shape = (len(value),) if isinstance(value, tuple) else np.shape(value)
+        expected = (n, *shapes[name]) if name in shapes else (n, *shape[1:])
+        if shape != expected:
+            raise InvalidParameterError(f"The {name!r} column must have shape {expected}. Got {shape} instead.")
+    for name, value in attrs.items():
+        number = np.asarray(value)
+        if number.dtype.kind == "f" and not np.all(np.isfinite(number)):
+            raise InvalidParameterError(f"The {name!r} attribute must be finite. Got {value!r} instead.")
+
+
 def read_robot_grasps(path: str | os.PathLike[str]) -> RobotGrasps:
-    """Read a robot grasp file; FileFormatError (one line) when a required column is missing."""
+    """Read a robot grasp file; FileFormatError (one line) when a required column is missing, a column has another
+    shape or row count, or a number is not finite."""
     with open_for_reading(path, ROBOT_GRASPS_FORMAT, ROBOT_GRASPS_VERSION) as handle:
         missing = [c for c in REQUIRED_COLUMNS if c not in handle]
         if missing:
             raise file_error(path, f"missing dataset {missing[0]!r}")
-        columns = {name: read_strings(d) if d.dtype.kind in "OS" else read_array(d) for name, d in handle.items()}
-        attrs = read_attrs(handle, skip=("format", "version"))
+        try:
+            columns = {name: read_strings(d) if d.dtype.kind in "OS" else read_array(d) for name, d in handle.items()}
+            attrs = read_attrs(handle, skip=("format", "version"))
+            _check_columns(columns, attrs)
+        except InvalidParameterError as error:
+            raise file_error(path, str(error)) from None
     for name in _PATH_ATTRS:
         if isinstance(attrs.get(name), str):
             attrs[name] = resolved_spec(attrs[name], Path(path).parent)

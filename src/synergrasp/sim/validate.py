@@ -33,7 +33,7 @@ import numpy as np
 
 from synergrasp._validation import as_grasp_batch, check_int
 from synergrasp.errors import InvalidParameterError
-from synergrasp.grasp.record import GraspSet
+from synergrasp.grasp.record import PHYSICS_PREFIX, GraspSet
 from synergrasp.objects.base import GraspObject
 from synergrasp.parallel import run_tasks
 from synergrasp.robots.model import RobotModel
@@ -316,9 +316,6 @@ def validate_grasps(
         **merged,
     )
 
-
-PHYSICS_PREFIX = "sim_"
-"""Prefix of the file attributes and extra columns a physics test writes (replaced by the next test's)."""
 
 
 def check_joint_names(grasps: GraspSet, hand: RobotModel) -> None:
