@@ -189,3 +189,71 @@ def test_a_demonstration_naming_no_object_and_robot_grasps_of_the_wrong_shape_ar
     _refused(capsys, ["mnn", "train", str(tmp_path / "rg.h5"), "--out", str(tmp_path / "n.h5")],
              "'hand_synergies' column must have shape (50, 3)")
     assert not (tmp_path / "n.h5").exists()
+
+
+@pytest.mark.parametrize("signal_name", ["SIGINT", "SIGTERM"])
+def test_map_stopped_mid_placement_says_one_line_and_leaves_its_existing_output_as_it_was(tmp_path, signal_name):
+    """Ctrl-C (SIGINT to the whole process group, as a terminal sends it) or SIGTERM once the first grasp is
+    placed: exit 130, one line, the output written by an earlier run byte for byte as it was, no worker left."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from synergrasp.demonstration.synthetic import synthesize_demonstrations
+
+    synthesize_demonstrations(tmp_path / "demo", n_subjects=1, seed=1, n_demonstrations=4)
+    out = tmp_path / "robot_grasps.h5"
+    out.write_bytes(b"an earlier run's output")
+    process = subprocess.Popen([sys.executable, "-m", "synergrasp", "map", str(tmp_path / "demo"), "--out", str(out),
+                                "--workers", "2"], stderr=subprocess.PIPE, text=True, start_new_session=True)
+    for line in process.stderr:  # a line at each quarter here: the first once a grasp is placed
+        if "grasps placed" in line:
+            break
+    if signal_name == "SIGINT":
+        os.killpg(process.pid, signal.SIGINT)
+    else:
+        process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130, err
+    assert err.strip().splitlines()[-1] == "synergrasp map: interrupted" and "Traceback" not in err, err
+    assert out.read_bytes() == b"an earlier run's output"
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline:  # the workers end within ORPHAN_POLL of their parent
+        try:
+            os.killpg(process.pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        pytest.fail("a worker of the stopped map is still running")
+
+
+def test_a_half_written_object_spec_is_refused_and_a_family_name_alone_is_its_default(tmp_path, capsys):
+    for spec, message in (("sphere:", "has an empty item"), ("box:length=0.1", "does not give width, height"),
+                          ("cylinder:diameter=0.05,,height=0.2", "has an empty item")):
+        _refused(capsys, ["objects", "--export", spec, "--out", str(tmp_path / "x.obj")], message)
+        assert not (tmp_path / "x.obj").exists()
+    from synergrasp.objects import get_object
+
+    assert get_object("box").half_extents == get_object("box:length=0.1,width=0.05,height=0.15").half_extents
+
+
+@pytest.mark.parametrize("command", [["render", "--hand", "{hand}", "--out", "{out}.png"],
+                                     ["generate", "--hand", "{hand}", "--positions", "1", "--orientations", "1",
+                                      "--out", "{out}.h5"]])
+def test_an_mjcf_hand_with_a_word_for_a_number_or_no_actuators_is_refused_in_one_line(tmp_path, capsys, command):
+    import re
+
+    from synergrasp.robots import MODELS_DIR
+
+    text, sidecar = (MODELS_DIR / "barrett.xml").read_text(), (MODELS_DIR / "barrett.toml").read_text()
+    at = text.index('pos="') + len('pos="')
+    hands = {"word": (text[:at] + "up " + text[at:], "bad format in attribute 'pos'"),
+             "no_actuators": (re.sub(r"<actuator>.*?</actuator>", "", text, flags=re.S), "available: none")}
+    for name, (xml, message) in hands.items():
+        (tmp_path / f"{name}.xml").write_text(xml)
+        (tmp_path / f"{name}.toml").write_text(sidecar)
+        out = tmp_path / f"out_{name}"
+        _refused(capsys, [part.format(hand=tmp_path / f"{name}.xml", out=out) for part in command], message)
+        assert not list(tmp_path.glob("out_*"))

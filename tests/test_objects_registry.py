@@ -35,7 +35,7 @@ def test_list_objects_names_are_all_gettable():
         ("sphere:diameter=0.06", Sphere(0.03)),
         ("cylinder:diameter=0.05,height=0.2", Cylinder(0.025, 0.2)),
         ("box:length=0.1,width=0.05,height=0.15", Box((0.05, 0.025, 0.075))),
-        ("box: length = 0.1 , height=0.2", Box((0.05, 0.025, 0.1))),  # missing width takes the default
+        ("box: length = 0.1 , width=0.05,height=0.2", Box((0.05, 0.025, 0.1))),  # spaces do not matter
         ("sphere", Sphere(0.03)),
     ],
 )
@@ -53,6 +53,7 @@ def test_specs_build_the_expected_primitives(spec, expected):
         ("sphere:diameter=nan", InvalidParameterError, "got 'nan'"),
         ("sphere:diameter", InvalidParameterError, "value of 'diameter'"),
         ("cylinder:height=0.1,height=0.2", InvalidParameterError, "given twice"),
+        ("box: length = 0.1 , height=0.2", InvalidParameterError, "does not give width; give every size"),
         ("teapot", NotFoundError, "unknown object 'teapot'; available: .*spray_flask"),
     ],
 )

@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from synergrasp.cli.output import add_sidecar_argument, print_json
+from synergrasp.cli.output import add_sidecar_argument, print_json, progress
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -18,6 +18,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--out", required=True, help="robot grasp file (.h5)")
     parser.add_argument("--workers", type=int, default=None, help="processes placing the grasps (default: all cores)")
     parser.add_argument("--json", action="store_true", help="print the mean errors as JSON")
+    parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
     parser.set_defaults(handler=run_map)
 
 
@@ -25,7 +26,8 @@ def run_map(args: argparse.Namespace) -> int:
     from synergrasp.io.robot_grasps import write_robot_grasps
     from synergrasp.mapping.demonstrations import map_demonstrations
 
-    grasps = map_demonstrations(args.directory, args.hand, args.arm, workers=args.workers)
+    with progress("grasps placed", 0, quiet=args.quiet or args.json) as bar:
+        grasps = map_demonstrations(args.directory, args.hand, args.arm, workers=args.workers, progress=bar)
     write_robot_grasps(args.out, grasps)
     held = grasps.columns["physics_hold"]
     errors = {name: float(np.mean(value)) for name, value in grasps.columns.items() if name.endswith("error")

@@ -81,16 +81,21 @@ object a hand grasps."""
 
 
 def parse_spec(spec: str) -> GraspObject:
-    """The object of a spec ``family`` or ``family:key=value,key=value`` (values in metres; missing keys take the
-    family's defaults). Raises NotFoundError for an unknown family, InvalidParameterError for an unknown key, a
-    repeated key or a value that is not a number in [:data:`MIN_SIZE`, :data:`MAX_SIZE`]."""
-    family_name, _, body = spec.partition(":")
+    """The object of a spec ``family`` (the family's default object) or ``family:key=value,key=value`` with every
+    key of the family (values in metres). Raises NotFoundError for an unknown family, InvalidParameterError for an
+    unknown, repeated or missing key, an empty item, or a value that is not a number in [:data:`MIN_SIZE`,
+    :data:`MAX_SIZE`]: a half-written spec is a mistake more often than a wish for the defaults."""
+    family_name, colon, body = spec.partition(":")
     family_name = family_name.strip()
     if family_name not in FAMILIES:
         raise NotFoundError("object family", family_name, FAMILIES)
     family = FAMILIES[family_name]
     values: dict[str, float] = {}
-    for item in filter(None, (part.strip() for part in body.split(","))):
+    items = [part.strip() for part in body.split(",")] if colon else []
+    if not all(items):
+        raise InvalidParameterError(f"object spec {spec!r} has an empty item; give every size, as in "
+                                    f"{family.spec()!r}, or none ({family_name!r}, the default)")
+    for item in items:
         key, equals, text = (piece.strip() for piece in item.partition("="))
         if key not in family.defaults:
             raise InvalidParameterError(
@@ -110,4 +115,8 @@ def parse_spec(spec: str) -> GraspObject:
             raise InvalidParameterError(f"value of {key!r} in object spec {spec!r} must be in [{MIN_SIZE:g}, "
                                         f"{MAX_SIZE:g}] m (an object a hand grasps); got {text!r}")
         values[key] = number
+    missing = [key for key in family.defaults if key not in values]
+    if colon and missing:
+        raise InvalidParameterError(f"object spec {spec!r} does not give {', '.join(missing)}; give every size, as "
+                                    f"in {family.spec(**values)!r}, or none ({family_name!r}, the default)")
     return family.build(**{**family.defaults, **values})
