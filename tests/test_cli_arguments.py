@@ -129,17 +129,26 @@ def test_a_second_process_writing_the_same_output_refuses_and_the_lock_goes_with
     assert not lock_path(out).exists() and not (tmp_path / "g.h5").exists()
 
 
-def test_ctrl_c_while_the_command_line_is_built_is_one_line_and_exit_130(monkeypatch, capsys):
+@pytest.mark.parametrize("signal_name", ["SIGINT", "SIGTERM"])
+def test_ctrl_c_or_sigterm_while_the_command_line_is_built_is_one_line_and_exit_130(monkeypatch, capsys,
+                                                                                     signal_name):
+    """A signal while the library is imported is noted (a KeyboardInterrupt inside an extension's import would
+    come out as an ImportError) and ends the command once the imports are done; the handlers are restored."""
     import importlib
+    import signal
 
     cli_main = importlib.import_module("synergrasp.cli.main")
+    build = cli_main.build_parser
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
 
     def interrupted():
-        raise KeyboardInterrupt
+        os.kill(os.getpid(), getattr(signal, signal_name))
+        return build()
 
     monkeypatch.setattr(cli_main, "build_parser", interrupted)
     assert cli_main.main(["generate", "--out", "g.h5"]) == 130
     assert capsys.readouterr().err == "synergrasp: interrupted\n"
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
 
 
 def _grasp_file(path, rows: int = 6, **names):

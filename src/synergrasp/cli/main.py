@@ -7,7 +7,7 @@ import importlib
 import signal
 import sys
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from synergrasp import __version__
 from synergrasp.cli.arguments import check_arguments, locked_outputs
@@ -73,17 +73,36 @@ def _fold_sidecar(args: argparse.Namespace) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
-    try:  # building the parser imports the library: Ctrl-C this early is one line too
-        parser = build_parser()
-        args = parser.parse_args(argv)
-    except KeyboardInterrupt:
-        print("synergrasp: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    """Run the command line with ``argv`` (default: ``sys.argv[1:]``); return the exit code.
+
+    Ctrl-C (SIGINT) and SIGTERM (``kill``, ``timeout``, a batch scheduler's time limit) end a command alike, with
+    one line and exit 130, keeping what it finished. While the parser is built (the library is imported) they are
+    only noted, and the command ends once the imports are done: a KeyboardInterrupt inside an extension module's
+    import would come out as an ImportError and its traceback.
+    """
+    previous = _set_handlers(_note_stop)
+    try:
+        try:
+            parser = build_parser()
+            args = parser.parse_args(argv)
+        finally:
+            if previous is not None:
+                _set_handlers(_raise_interrupt, interrupt=previous[signal.SIGINT])
+        if _STOPPED:
+            print("synergrasp: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        return _run(parser, args)
+    finally:
+        _STOPPED.clear()
+        if previous is not None:
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
+
+
+def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     if not getattr(args, "handler", None):
         parser.print_help(sys.stderr)
         return EXIT_USAGE
-    previous = _interrupt_on_terminate()
     try:
         _fold_sidecar(args)
         check_arguments(args)
@@ -99,21 +118,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"synergrasp {args.command}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+
+
+_STOPPED: list[int] = []  # the signals noted while the parser was built
+
+
+def _note_stop(signum: int, frame: object) -> None:
+    _STOPPED.append(signum)
 
 
 def _raise_interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
-def _interrupt_on_terminate() -> object:
-    """Make SIGTERM (``kill``, ``timeout``, a batch scheduler's time limit) end a command as Ctrl-C does, keeping what
-    it finished; returns the previous handler (None off the main thread, where handlers cannot be set)."""
+def _set_handlers(terminate: Callable, interrupt: object | None = None) -> dict[int, object] | None:
+    """Handle SIGTERM with ``terminate`` and SIGINT with ``interrupt`` (default: ``terminate`` too), but leave an
+    ignored SIGINT ignored (a command a shell started in the background: Ctrl-C is not its to take); return the
+    previous handlers, or None off the main thread (where handlers cannot be set)."""
     if threading.current_thread() is not threading.main_thread():
         return None
-    return signal.signal(signal.SIGTERM, _raise_interrupt)
+    previous = {signal.SIGINT: signal.getsignal(signal.SIGINT), signal.SIGTERM: signal.getsignal(signal.SIGTERM)}
+    if previous[signal.SIGINT] is not signal.SIG_IGN:
+        signal.signal(signal.SIGINT, interrupt if interrupt is not None else terminate)
+    signal.signal(signal.SIGTERM, terminate)
+    return previous
 
 
 if __name__ == "__main__":  # pragma: no cover
