@@ -135,8 +135,10 @@ def test_a_command_on_a_mutated_file_exits_0_or_2_with_one_line(files, name, kin
 
 
 TEXT_CHANGES = st.sampled_from(["delete", "replace", "number", "truncate"])
+TEXT = st.text(st.characters(exclude_categories=("Cs",)), max_size=8)
+"""Text a file or a command line can hold (no lone surrogates: they have no UTF-8 bytes)."""
 INSERTS = st.one_of(st.sampled_from(["nan", "inf", "-inf", "1e400", "-1", "0", "1e-300", "x", "<", "\"", "&", ""]),
-                    st.text(max_size=8))
+                    TEXT)
 
 
 @given(kind=TEXT_CHANGES, start=st.integers(0, 10**8), length=st.integers(1, 400), insert=INSERTS)
@@ -167,7 +169,7 @@ def test_a_mutated_mjcf_hand_is_loaded_or_refused_in_one_line(files, kind, start
 FAMILIES = st.sampled_from(["sphere", "cylinder", "box", "spray_flask", "torus", "", "Sphere", "sphere "])
 KEYS = st.sampled_from(["diameter", "height", "length", "width", "radius", "scale", "", "diameter "])
 NUMBERS = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.sampled_from(
-    ["1e300", "-0", "0x10", "1_0", "", "=", ",", ":", "?scale=2", "1e-5", "0.05"]), st.text(max_size=6))
+    ["1e300", "-0", "0x10", "1_0", "", "=", ",", ":", "?scale=2", "1e-5", "0.05"]), TEXT)
 
 
 @given(family=FAMILIES, parameters=st.lists(st.tuples(KEYS, NUMBERS), max_size=4), colon=st.booleans())

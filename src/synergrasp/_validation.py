@@ -77,6 +77,21 @@ def check_fits_in_memory(name: str, count: int, bytes_each: int) -> int:
     return count
 
 
+def attribute_numbers(name: str, value: object, kind: type = float) -> np.ndarray:
+    """A file attribute that must hold finite numbers, as an array of ``kind`` (float or int); InvalidParameterError
+    naming the attribute otherwise (an attribute another program wrote, or a damaged file)."""
+    expected = "integers" if kind is int else "numbers"
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        array = np.array(np.nan)
+    if isinstance(value, (str, bytes)) or not np.all(np.isfinite(array)) or (
+            kind is int and not np.all(array == np.round(array))):
+        raise InvalidParameterError(f"The {name!r} attribute must hold finite {expected}. Got {value!r:.80} "
+                                    "instead.")
+    return array.astype(kind)
+
+
 def check_workers(workers: int | None) -> int:
     """The number of worker processes ``workers`` asks for: None is every core of this machine, else an int >= 1."""
     return (os.cpu_count() or 1) if workers is None else check_int("workers", workers, minimum=1)

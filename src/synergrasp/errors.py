@@ -5,11 +5,19 @@ The command line turns any :class:`SynergraspError` into a one-line message on s
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable
+
+_LINE_BREAKS = re.compile("[\n\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029]")
+"""What ``str.splitlines`` breaks a line at."""
 
 
 class SynergraspError(Exception):
-    """Root of every error synergrasp raises on purpose."""
+    """Root of every error synergrasp raises on purpose. Its message is one line: a line break in it (a name read
+    from a damaged file can hold one) is shown escaped, as ``\\n``."""
+
+    def __str__(self) -> str:
+        return _LINE_BREAKS.sub(lambda match: repr(match.group())[1:-1], super().__str__())
 
 
 class InvalidParameterError(SynergraspError, ValueError):

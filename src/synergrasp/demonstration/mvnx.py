@@ -212,8 +212,10 @@ def read_mvnx(path: str | os.PathLike[str]) -> MvnxRecording:
         raise FileFormatError(f"{path}: no such file")
     try:
         root = ET.parse(path).getroot()
-    except ET.ParseError as error:
+    except (ET.ParseError, LookupError, UnicodeError) as error:  # LookupError: an encoding Python does not know
         raise _fail(path, f"malformed XML ({error})") from None
+    except OSError as error:
+        raise _fail(path, f"cannot be read ({error.strerror or error})") from None
     namespace = root.tag[1:].partition("}")[0] if root.tag.startswith("{") else ""
     if root.tag.rpartition("}")[2] != "mvnx" or namespace not in ("", MVNX_NAMESPACE):
         raise _fail(path, f"root element is {root.tag!r}, expected 'mvnx' (namespace {MVNX_NAMESPACE} or none)")

@@ -306,9 +306,16 @@ class GraspableSpace(BaseEstimator):
         except InvalidParameterError as error:
             raise FileFormatError(f"invalid gmm arrays: {error}") from None
         if bic is not None:
-            space.bic_n_components_ = np.asarray(bic["n_components"], dtype=int)
-            space.bic_standard_ = np.asarray(bic["standard"], dtype=np.float64)
-            space.bic_paper_ = np.asarray(bic["paper"], dtype=np.float64)
+            try:
+                tables = [np.asarray(bic[name], dtype=np.float64) for name in ("n_components", "standard", "paper")]
+            except (KeyError, TypeError, ValueError):
+                raise FileFormatError("the bic group must hold n_components, standard and paper numbers") from None
+            if not (tables[0].ndim == 1 and len(tables[0]) and all(t.shape == tables[0].shape for t in tables)
+                    and np.all(tables[0] >= 1) and np.all(tables[0] == np.round(tables[0]))):
+                raise FileFormatError("the bic group's n_components, standard and paper must be one number per "
+                                      "component count tried (counts of at least 1)")
+            space.bic_n_components_ = tables[0].astype(int)
+            space.bic_standard_, space.bic_paper_ = tables[1], tables[2]
             space.n_components_by_criterion_ = {
                 "standard": int(space.bic_n_components_[np.argmin(space.bic_standard_)]),
                 "paper": int(space.bic_n_components_[np.argmin(space.bic_paper_)]),

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from synergrasp._validation import check_fits_in_memory, check_int, check_positive
+from synergrasp._validation import attribute_numbers, check_fits_in_memory, check_int, check_positive
 from synergrasp.errors import FileFormatError, InvalidParameterError
 from synergrasp.grasp.contacts import Tolerances, evaluate_grasps
 from synergrasp.grasp.record import GraspSet
@@ -67,7 +67,7 @@ def tolerances_from_attrs(attrs: Mapping[str, Any]) -> Tolerances:
         key = _TOLERANCE_PREFIX + field.name
         if key in attrs:
             kind = int if isinstance(getattr(defaults, field.name), int) else float
-            values[field.name] = kind(attrs[key])
+            values[field.name] = kind(attribute_numbers(key, attrs[key], kind))
     return Tolerances(**values)
 
 

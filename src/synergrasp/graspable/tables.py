@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from synergrasp._validation import attribute_numbers
 from synergrasp.errors import FileFormatError
 from synergrasp.grasp.record import GraspSet
 from synergrasp.graspable.model import GMR_METHOD, SYNERGY_METHOD
@@ -38,7 +39,7 @@ def synthesis_table(grasps: GraspSet, hand: RobotModel) -> dict[str, Any]:
     distance_init_nearest_center_m (each ``{"mean", "std"}`` [m]), and the exact-check fractions."""
     if CENTER_POSITIONS_ATTR not in grasps.attrs:
         raise FileFormatError(f"a synthesized grasp set needs the attribute {CENTER_POSITIONS_ATTR!r}")
-    centres = np.asarray(grasps.attrs[CENTER_POSITIONS_ATTR], dtype=np.float64)
+    centres = attribute_numbers(CENTER_POSITIONS_ATTR, grasps.attrs[CENTER_POSITIONS_ATTR])
     if centres.ndim != 1 or centres.size == 0 or centres.size % 3:
         raise FileFormatError(f"attribute {CENTER_POSITIONS_ATTR!r} must hold 3 K values, got {centres.size}")
     metrics = synthesis_metrics(synthesis_result_from_grasps(grasps), centres.reshape(-1, 3), hand.joint_lower,
@@ -52,7 +53,8 @@ def synthesis_table(grasps: GraspSet, hand: RobotModel) -> dict[str, Any]:
         "iterations_mean": metrics.iterations_mean,
         "iterations_min": metrics.iterations_min,
         "iterations_max": metrics.iterations_max,
-        "time_per_trial_ms": None if time_per_trial is None else float(time_per_trial),
+        "time_per_trial_ms": None if time_per_trial is None else float(attribute_numbers(TIME_PER_TRIAL_ATTR,
+                                                                                          time_per_trial)),
         "kinematically_feasible": metrics.kinematically_feasible,
         "distance_init_final_m": {"mean": metrics.distance_init_final_m_mean,
                                   "std": metrics.distance_init_final_m_std},

@@ -141,16 +141,23 @@ def open_for_writing(path: str | os.PathLike[str], file_format: str, version: in
         stamp_checksum(temporary)
 
 
+def _text(value: bytes | str) -> str:
+    """UTF-8 text (UnicodeError, a ValueError, for bytes that are not UTF-8 or a str h5py decoded with escapes)."""
+    text = value.decode("utf-8") if isinstance(value, bytes) else str(value)
+    text.encode("utf-8")
+    return text
+
+
 def _attr_value(value: Any) -> Any:
     if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value[()]
-    if isinstance(value, bytes):
-        return value.decode("utf-8")
+    if isinstance(value, (bytes, str)):
+        return _text(value)
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, np.ndarray):
         if value.dtype.kind in "OSU":
-            return tuple(item.decode("utf-8") if isinstance(item, bytes) else str(item) for item in value)
+            return tuple(_text(item) for item in value.reshape(-1))
         return value
     return value
 

@@ -161,9 +161,16 @@ def read_index(path: str | os.PathLike[str]) -> DatasetIndex:
             if node is None:
                 raise file_error(path, f"dataset {field.name!r} is missing")
             try:
-                columns[field.name] = read_strings(node) if field.name in _TEXT else read_array(node).tolist()
+                values = read_strings(node) if field.name in _TEXT else read_array(node)
             except Exception as error:  # noqa: BLE001 - any unreadable column is a broken index
                 raise file_error(path, f"dataset {field.name!r}: {error}") from None
+            if field.name not in _TEXT:
+                if values.ndim != 1 or (field.name in _INTEGER and values.dtype.kind not in "iu"):
+                    kind = "integers" if field.name in _INTEGER else "numbers"
+                    raise file_error(path, f"dataset {field.name!r} must be one row of {kind}, got "
+                                           f"{values.dtype} of shape {values.shape}")
+                values = values.tolist()
+            columns[field.name] = values
         lengths = {len(values) for values in columns.values()}
         if len(lengths) > 1:
             raise file_error(path, "its columns have different lengths")

@@ -43,8 +43,8 @@ class RobotGrasps:
 
 ROBOT_GRASPS_FORMAT = "synergrasp.robot_grasps"
 ROBOT_GRASPS_VERSION = 1
-REQUIRED_COLUMNS = ("object_family", "object_dimensions", "grasp_type", "grasp_type_bit", "hand_motors",
-                    "hand_synergies", "palm_position", "palm_quaternion", "arm_synergies")
+REQUIRED_COLUMNS = ("object_spec", "object_family", "object_dimensions", "grasp_type", "grasp_type_bit",
+                    "hand_motors", "hand_synergies", "palm_position", "palm_quaternion", "arm_synergies")
 
 
 _PATH_ATTRS = ("hand", "arm")
