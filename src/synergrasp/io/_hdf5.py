@@ -54,27 +54,39 @@ _HDF5_ERRORS = (RuntimeError, KeyError, OSError, ValueError, TypeError, Attribut
 """What h5py raises on a damaged file (and what our readers then raise on the half-read values)."""
 
 
+_CRC_CHUNK = 1 << 20
+"""[bytes] read at a time while a checksum is computed (a large file is never held whole)."""
+
+
+def _crc_and_length(stream: Any) -> tuple[int, int]:
+    """The CRC-32 and the length of what is left of ``stream``."""
+    crc = length = 0
+    while chunk := stream.read(_CRC_CHUNK):
+        crc, length = zlib.crc32(chunk, crc), length + len(chunk)
+    return crc, length
+
+
 def stamp_checksum(path: str | os.PathLike[str]) -> None:
     """Write the checksum block of the HDF5 file at ``path`` (made with ``userblock_size=USER_BLOCK``)."""
     with open(path, "r+b") as stream:
         stream.seek(USER_BLOCK)
-        body = stream.read()
-        block = CHECKSUM_MAGIC + f" crc32={zlib.crc32(body):08x} length={len(body)}\n".encode()
+        crc, length = _crc_and_length(stream)
         stream.seek(0)
-        stream.write(block.ljust(USER_BLOCK, b"\0"))
+        stream.write((CHECKSUM_MAGIC + f" crc32={crc:08x} length={length}\n".encode()).ljust(USER_BLOCK, b"\0"))
 
 
 def _checksum_matches(path: Path) -> bool:
     """True when the file starts with a checksum block that matches the rest of it."""
     with open(path, "rb") as stream:
         block = stream.read(USER_BLOCK)
+        if not block.startswith(CHECKSUM_MAGIC):
+            return False
         try:
             fields = dict(item.split(b"=", 1) for item in block.rstrip(b"\0").split()[1:])
-            crc, length = int(fields[b"crc32"], 16), int(fields[b"length"])
+            expected = int(fields[b"crc32"], 16), int(fields[b"length"])
         except (ValueError, KeyError):
             return False
-        body = stream.read()
-    return block.startswith(CHECKSUM_MAGIC) and len(body) == length and zlib.crc32(body) == crc
+        return _crc_and_length(stream) == expected
 
 
 def _probe_in_child(path: Path) -> None:
