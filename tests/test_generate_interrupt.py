@@ -59,3 +59,25 @@ def test_a_terminated_generation_keeps_the_finished_chunks(tmp_path):
     grasps = read_grasps(out)
     assert len(grasps) in (engine.CHUNK_SIZE, 2 * engine.CHUNK_SIZE) and not grasps.attrs["complete"]
     assert f"kept the {len(grasps)} finished trials" in err and "Traceback" not in err
+
+
+def test_ctrl_c_to_the_whole_process_group_is_one_line_from_the_parent_alone(tmp_path):
+    """A terminal's Ctrl-C reaches the workers too: they ignore it, the parent ends the run; no worker traceback."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    out = tmp_path / "grasps.h5"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "synergrasp", "generate", "--hand", "barrett", "--object", "sphere:diameter=0.08",
+         "--positions", "4", "--orientations", str(engine.CHUNK_SIZE), "--restarts", "0", "--workers", "2",
+         "--out", str(out)], stderr=subprocess.PIPE, text=True, start_new_session=True)
+    for line in process.stderr:
+        if "generate:" in line:
+            break
+    os.killpg(process.pid, signal.SIGINT)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130, err
+    assert err.strip().splitlines() == [f"synergrasp generate: interrupted; kept the {len(read_grasps(out))} "
+                                        "finished trials"], err

@@ -54,12 +54,18 @@ ORPHAN_POLL = 0.5
 """[s] between a worker's checks that the process that started it is still there."""
 
 
-def _die_with_parent(parent: int) -> None:
-    """In a worker, as it starts: a thread that ends the worker at once when its parent is gone (killed with
-    SIGKILL, say: the pool's shutdown never ran). A thread rather than the kernel's parent-death signal, which
-    Linux sends when the parent *thread* ends."""
+def _start_worker(parent: int) -> None:
+    """In a worker, as it starts: Ctrl-C ignored, and a thread that ends the worker at once when its parent is gone.
+
+    Ctrl-C at a terminal reaches the whole process group; the parent ends the run and its workers, and a worker
+    that took the KeyboardInterrupt too would print its own traceback. The thread ends a worker whose parent was
+    killed with SIGKILL, say (the pool's shutdown never ran), or ended while the worker was still in a task; a
+    thread rather than the kernel's parent-death signal, which Linux sends when the parent *thread* ends."""
+    import signal
     import threading
     import time
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
     def watch() -> None:
         while os.getppid() == parent:
@@ -75,7 +81,7 @@ def _pool(workers: int) -> ProcessPoolExecutor:
     if _POOL.get("workers") != workers or _POOL.get("environ") != os.environ:
         close_workers()
         _POOL["pool"] = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                                            initializer=_die_with_parent, initargs=(os.getpid(),))
+                                            initializer=_start_worker, initargs=(os.getpid(),))
         _POOL["workers"], _POOL["environ"] = workers, dict(os.environ)
     return _POOL["pool"]
 
