@@ -79,8 +79,9 @@ BASIS_ATTRS = {"hand_synergy_mean": ("motors",), "hand_synergy_components": ("sy
                "hand_synergy_explained_variance_ratio": ("synergies",),
                **{f"arm_synergy_{part}_{name}": shape for part in ("position", "orientation")
                   for name, shape in (("mean", (3,)), ("components", (3, 3)), ("variance_ratio", (3,)))}}
-"""The synergy bases every robot grasp file holds, as attributes, and their shapes (``arm_synergy_orientation_
-reference`` (4,) is optional: files written before it existed have the identity)."""
+"""The synergy bases every robot grasp file holds, as attributes, and their shapes."""
+OPTIONAL_BASIS_ATTRS = {"arm_synergy_orientation_reference": (4,)}
+"""Basis attributes a file may lack (files written before it existed: the identity)."""
 
 
 def _check_columns(columns: dict, attrs: dict) -> None:
@@ -89,11 +90,13 @@ def _check_columns(columns: dict, attrs: dict) -> None:
     n = len(columns["grasp_type"])
     components = np.shape(attrs.get("hand_synergy_components"))
     sizes = dict(zip(("synergies", "motors"), components)) if len(components) == 2 else {}
-    for name, shape in {**BASIS_ATTRS, "arm_synergy_orientation_reference": (4,)}.items():
+    for name, shape in {**BASIS_ATTRS, **OPTIONAL_BASIS_ATTRS}.items():
+        if name in OPTIONAL_BASIS_ATTRS and name not in attrs:
+            continue
         expected = tuple(sizes.get(size, -1) if isinstance(size, str) else size for size in shape)
-        if (name in attrs or name in BASIS_ATTRS) and np.shape(attrs.get(name)) != expected:
-            raise InvalidParameterError(f"The {name!r} attribute must have shape {expected}. Got "
-                                        f"{np.shape(attrs[name]) if name in attrs else 'none'} instead.")
+        found = np.shape(attrs[name]) if name in attrs else "none"
+        if found != expected:
+            raise InvalidParameterError(f"The {name!r} attribute must have shape {expected}. Got {found} instead.")
     shapes = {**ROW_SHAPES, "hand_synergies": components[:1], "hand_motors": components[1:]}
     for name, value in columns.items():
         shape = (len(value),) if isinstance(value, tuple) else np.shape(value)
