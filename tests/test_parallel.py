@@ -48,6 +48,27 @@ def test_a_failing_task_raises_and_ends_the_kept_workers():
     close_workers()
 
 
+def _thread_counts(state: tuple) -> set[tuple[str, int]]:
+    import scipy.linalg  # noqa: F401  (SciPy's own OpenBLAS, loaded in the task if not before)
+    import sklearn.mixture  # noqa: F401  (OpenMP)
+    from threadpoolctl import threadpool_info
+
+    return {(info["internal_api"], info["num_threads"]) for info in threadpool_info()}
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_tasks_run_with_one_blas_and_openmp_thread(workers):
+    """Wherever a task runs, each BLAS and OpenMP library has one thread: a threaded reduction would give other
+    last bits than a serial one (and two workers of two threads each would make four busy threads on two cores)."""
+    counts = set.union(*run_tasks(_thread_counts, [()] * 4, workers=workers))
+    assert {api for api, _ in counts} >= {"openblas", "openmp"}
+    assert {count for _, count in counts} == {1}
+    if os.cpu_count() > 1:  # the caller's own libraries get their thread counts back
+        from threadpoolctl import threadpool_info
+
+        assert max(info["num_threads"] for info in threadpool_info()) > 1
+
+
 def _variable(state: tuple, name: str) -> str | None:
     return os.environ.get(name)
 

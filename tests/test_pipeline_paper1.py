@@ -138,3 +138,46 @@ def test_training_objects_round_trip_through_the_model_file(tmp_path):
     old = read_mnn(path)
     assert old.training_objects == ()
     assert training_objects(old, specs) == networks.training_objects
+
+
+def _hdf5_contents(path) -> dict:
+    """Every dataset and attribute of an HDF5 file, by path, as NumPy values."""
+    contents: dict = {}
+
+    def visit(name, item):
+        if isinstance(item, h5py.Dataset):
+            contents[name] = item[()]
+        for key, value in item.attrs.items():
+            contents[f"{name}@{key}"] = value
+
+    with h5py.File(path, "r") as handle:
+        visit("/", handle)
+        handle.visititems(visit)
+    return contents
+
+
+def _same(a, b) -> bool:
+    """Equal to the bit (numbers, NaN where NaN) or equal as text."""
+    a, b = np.asarray(a), np.asarray(b)
+    if a.dtype.kind in "fciub" and b.dtype.kind in "fciub":
+        return a.shape == b.shape and np.array_equal(a, b, equal_nan=a.dtype.kind in "fc")
+    return a.tolist() == b.tolist()
+
+
+@pytest.mark.slow
+def test_a_serial_run_writes_the_same_files(run, tmp_path):
+    """The same settings in one process give the run of two worker processes to the bit: the mapping, the placement
+    in physics, the networks and the experiment (issue 19: the same result every run, whatever the worker count)."""
+    out, metrics, _ = run
+    serial = run_demo(tmp_path, paper=1, paper1=replace(TINY, workers=1), console=Console(write=lambda line: None))
+    for name in ("robot_grasps.h5", "mnn.h5"):
+        parallel, alone = _hdf5_contents(out / name), _hdf5_contents(tmp_path / name)
+        assert parallel.keys() == alone.keys()
+        different = [key for key in parallel if not _same(parallel[key], alone[key])]
+        assert different == [], name
+    timeless = [{key: value for key, value in json.loads((folder / "experiment.json").read_text()).items()
+                 if key != "wall_time_s"} for folder in (out, tmp_path)]
+    assert timeless[0] == timeless[1]
+    for part in ("demonstrations", "mapping", "networks", "experiment"):
+        assert {key: value for key, value in serial["paper1"][part].items() if key != "wall_time_s"} == {
+            key: value for key, value in metrics["paper1"][part].items() if key != "wall_time_s"}

@@ -13,6 +13,9 @@
   of pure functions. An exception or Ctrl-C in a call ends the kept processes.
 - Results come back in task order whatever the worker count and the completion order. A task must depend on its own
   inputs and the state only; then the output does not depend on the number of workers (tests compare the two).
+- Tasks run with one BLAS and OpenMP thread, in a worker and here alike: a threaded reduction sums in another order
+  than a serial one (the last bits of a result would depend on where it ran), and two workers with two BLAS threads
+  each would make four busy threads on two cores.
 - A worker ends within :data:`ORPHAN_POLL` seconds of the process that started it, so a parent killed with SIGKILL
   leaves no worker running.
 - ``progress(done, total)`` after each task finishes, ``on_result(index, result)`` too (checkpoints); on an
@@ -25,11 +28,12 @@ API: one CPU a task, the state set up once per worker process and call as here, 
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import multiprocessing
 import os
 import pickle
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
@@ -41,7 +45,41 @@ _POOL: dict[str, Any] = {}  # in the parent: the kept worker processes, their co
 _CALLS = itertools.count()
 
 
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+"""The environment variables that set the thread count of the BLAS and OpenMP libraries a process loads."""
+
+
+def _one_thread_per_library() -> None:
+    """In a worker process: one thread for each BLAS and OpenMP library, those loaded now (threadpoolctl) and those
+    loaded later (they read :data:`THREAD_VARIABLES` as they load)."""
+    from threadpoolctl import threadpool_limits
+
+    os.environ.update(dict.fromkeys(THREAD_VARIABLES, "1"))
+    threadpool_limits(limits=1)
+
+
+@contextlib.contextmanager
+def _one_thread_here() -> Iterator[None]:
+    """Tasks run in this process: one thread for each BLAS and OpenMP library while they run. The libraries loaded
+    before get their thread counts back after; one first loaded by a task keeps its one thread."""
+    from threadpoolctl import threadpool_limits
+
+    saved = {name: os.environ.get(name) for name in THREAD_VARIABLES}
+    os.environ.update(dict.fromkeys(THREAD_VARIABLES, "1"))
+    try:
+        with threadpool_limits(limits=1):
+            yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+
+
 def _run_in_worker(call: int, shared: bytes, function: Callable[..., Any], task: tuple) -> Any:
+    if "call" not in _STATE:
+        _one_thread_per_library()  # the first task this process takes (a pool's worker or Ray's)
     if _STATE.get("call") != call:
         _STATE.clear()  # the previous call's state goes before this call's is made
         setup, setup_args = pickle.loads(shared)
@@ -120,9 +158,10 @@ def run_tasks(function: Callable[..., Any], tasks: Sequence[tuple], *, workers: 
             progress(done, total)
 
     if workers == 1 or total <= 1:
-        state = setup_args if setup is None else setup(*setup_args)
-        for index, task in enumerate(tasks):
-            finished(index, function(state, *task), index + 1)
+        with _one_thread_here():
+            state = setup_args if setup is None else setup(*setup_args)
+            for index, task in enumerate(tasks):
+                finished(index, function(state, *task), index + 1)
         return results
     pool, call, shared = _pool(workers), next(_CALLS), pickle.dumps((setup, setup_args))
     try:
