@@ -172,3 +172,8 @@ def test_serialization_round_trip_and_errors():
         EnsembleRegressor(activation="relu").fit(X, Y)
     with pytest.raises(InvalidParameterError, match="mu_dec"):
         LMSettings(mu_dec=2.0)
+    arrays = model.to_arrays()
+    for division in (arrays["division"] * 1e300, arrays["division"] + 3, arrays["division"][:2]):
+        # a float (whose cast to an integer is undefined), a label no role has, a row short
+        with pytest.raises(InvalidParameterError, match="'division' array"):
+            EnsembleRegressor.from_arrays({**arrays, "division": division}, "tansig", 2)

@@ -162,7 +162,13 @@ class EnsembleRegressor(RegressorMixin, BaseEstimator):
         if model.input_scaling_.n_kept != sizes[0] or max(model.output_scaling_.n_kept, 1) != sizes[-1]:
             raise InvalidParameterError(f"The scalings keep {model.input_scaling_.n_kept} inputs and "
                                         f"{model.output_scaling_.n_kept} outputs, but the layer sizes are {sizes}.")
-        model.division_ = np.asarray(arrays["division"], dtype=np.int64)
+        division = np.asarray(arrays["division"])
+        if (division.dtype.kind not in "iu" or division.ndim != 2 or len(division) != len(params)
+                or not np.isin(division, (TRAIN, VALIDATION, TEST)).all()):
+            raise InvalidParameterError(f"The 'division' array must hold a row of labels {TRAIN}, {VALIDATION} or "
+                                        f"{TEST} (integers) per network. Got dtype {division.dtype}, shape "
+                                        f"{division.shape} instead.")
+        model.division_ = division.astype(np.int64)
         for name in _RESULT_FIELDS:
             value = np.asarray(arrays[name])
             if value.shape != (len(params),):
