@@ -9,6 +9,7 @@ nothing, on the same cluster.
 
     python benchmarks/bench_dataset.py --objects 20 --trials 200     # the issue's size
     python benchmarks/bench_dataset.py --objects 8 --trials 24       # a quick one
+    python benchmarks/bench_dataset.py --repeat 3                    # the local runs three times, alternately
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from __future__ import annotations
 import argparse
 import os
 import resource
+import shutil
 import signal
 import socket
 import subprocess
@@ -77,22 +79,32 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--objects", type=int, default=20)
     parser.add_argument("--trials", type=int, default=200)
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="run the two local configurations this many times, alternately (a shared machine's "
+                        "speed drifts between runs); the ratio is of the medians")
     args = parser.parse_args()
     entries = objects(args.objects)
     settings = DatasetSettings(hand="barrett", trials=args.trials, stages=("generate",))
     root = Path(tempfile.mkdtemp(prefix="bench_dataset_"))
     rows, memory_mb = [], 0.0
     cpu = {}
-    for workers in (1, 2):
-        start, used = time.perf_counter(), _cpu_seconds()
-        result = build_dataset(entries, root / f"local{workers}", settings, workers=workers)
-        name = f"{workers} local worker{'s' if workers > 1 else ''}"
-        rows.append((name, time.perf_counter() - start, result))
-        pids = list(parallel._POOL["pool"]._processes) if workers > 1 else []
-        cpu[name] = _cpu_seconds(pids) - used
-        if workers > 1:
-            memory_mb = max(_peak_memory_mb(pid) for pid in pids)
-        close_workers()
+    local: dict[int, list[float]] = {1: [], 2: []}
+    for repeat in range(args.repeat):
+        for workers in (1, 2):
+            folder = root / f"local{workers}"
+            if folder.exists():
+                shutil.rmtree(folder)
+            start, used = time.perf_counter(), _cpu_seconds()
+            result = build_dataset(entries, folder, settings, workers=workers)
+            name = f"{workers} local worker{'s' if workers > 1 else ''}" + (f", run {repeat + 1}" if args.repeat > 1
+                                                                          else "")
+            local[workers].append(time.perf_counter() - start)
+            rows.append((name, local[workers][-1], result))
+            pids = list(parallel._POOL["pool"]._processes) if workers > 1 else []
+            cpu[name] = _cpu_seconds(pids) - used
+            if workers > 1:
+                memory_mb = max(memory_mb, *(_peak_memory_mb(pid) for pid in pids))
+            close_workers()
     port = _free_port()
     ray = Path(sys.executable).parent / "ray"
     head = subprocess.Popen([str(ray), "start", "--head", "--block", "--node-ip-address", "127.0.0.1", "--port",
@@ -119,11 +131,16 @@ def main() -> None:
                 np.testing.assert_array_equal(other[column], value, err_msg=f"{name} {entry.spec} {column}")
     grasps = sum(r.grasps for r in rows[0][2].index.rows)
     print(f"{len(entries)} objects x {args.trials} trials ({grasps} grasps), generate, barrett; shards equal in all")
-    print("| run | wall time [s] | CPU time [s] | grasps per second | against 1 worker |")
+    baseline = float(np.median(local[1]))
+    print("| run | wall time [s] | CPU time [s] | grasps per second | against 1 worker (median) |")
     print("| --- | --- | --- | --- | --- |")
     for name, seconds, _ in rows:
         used = f"{cpu[name]:.1f}" if name in cpu else ""
-        print(f"| {name} | {seconds:.1f} | {used} | {grasps / seconds:.2f} | {rows[0][1] / seconds:.2f}x |")
+        print(f"| {name} | {seconds:.1f} | {used} | {grasps / seconds:.2f} | {baseline / seconds:.2f}x |")
+    if args.repeat > 1:
+        one, two = (float(np.median(local[w])) for w in (1, 2))
+        print(f"Medians of {args.repeat} runs: 1 local worker {one:.1f} s, 2 local workers {two:.1f} s: "
+              f"{one / two:.2f}x")
     print(f"Ray overhead per task (200 empty tasks, 2 CPUs): {per_task * 1e3:.2f} ms; peak memory of a local worker "
           f"process: {memory_mb:.0f} MB")
 

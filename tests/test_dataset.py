@@ -10,7 +10,9 @@ from synergrasp.cli import main
 from synergrasp.errors import InvalidParameterError
 from synergrasp.io import read_grasps
 from synergrasp.io.dataset_index import index_path, read_index
+from synergrasp import parallel
 from synergrasp.objects.collection import ObjectEntry, collect_objects
+from synergrasp.parallel import run_ray_tasks
 from synergrasp.pipeline.dataset import DatasetSettings, build_dataset, shard_path
 
 CUBE = """v -0.03 -0.03 -0.03
@@ -408,6 +410,12 @@ def test_a_dataset_on_a_local_ray_cluster_survives_a_killed_worker_and_equals_th
                 time.sleep(1.0)
         on_ray = build_dataset(entries, tmp_path / "ray", settings, ray=f"127.0.0.1:{port}",
                                progress=kill_a_busy_worker)
+        assert not parallel._RAY  # the run disconnected at its end
+        # calls in a row share one connection and its workers, with what they imported and their one BLAS thread
+        worker_pid = lambda state: os.getpid()  # noqa: E731  (a lambda travels by value: Ray's workers cannot import tests)
+        first, second = (run_ray_tasks(worker_pid, [()] * 4, address=f"127.0.0.1:{port}") for _ in range(2))
+        assert set(second) <= set(first) and os.getpid() not in first
+        parallel.close_workers()
     finally:
         head.send_signal(signal.SIGTERM)
         head.wait(timeout=60)

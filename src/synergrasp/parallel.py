@@ -23,7 +23,7 @@
 
 :func:`run_ray_tasks` runs the same tasks on a Ray cluster (``pip install 'synergrasp[ray]'``) through Ray's task
 API: one CPU a task, the state set up once per worker process and call as here, a task whose worker dies retried
-(:data:`RAY_RETRIES` times), the results in task order.
+(:data:`RAY_RETRIES` times), the results in task order, the connection kept from one call to the next.
 """
 
 from __future__ import annotations
@@ -117,7 +117,7 @@ def _pool(workers: int) -> ProcessPoolExecutor:
     """The kept pool of ``workers`` spawned processes (made here, or remade for another count or after the
     environment changed: a process keeps the environment it started with)."""
     if _POOL.get("workers") != workers or _POOL.get("environ") != os.environ:
-        close_workers()
+        _close_pool()
         _POOL["pool"] = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                                             initializer=_start_worker, initargs=(os.getpid(),))
         _POOL["workers"], _POOL["environ"] = workers, dict(os.environ)
@@ -125,11 +125,25 @@ def _pool(workers: int) -> ProcessPoolExecutor:
 
 
 def close_workers() -> None:
-    """End the kept worker processes (the next parallel call starts new ones); their pending tasks are cancelled."""
+    """End the kept worker processes (the next parallel call starts new ones; their pending tasks are cancelled)
+    and the connection to a Ray cluster (its workers for this process end with it)."""
+    _close_pool()
+    disconnect_ray()
+
+
+def _close_pool() -> None:
     pool = _POOL.pop("pool", None)
     _POOL.clear()
     if pool is not None:
         pool.shutdown(wait=False, cancel_futures=True)
+
+
+def disconnect_ray() -> None:
+    """End this process's connection to a Ray cluster, if it has one (its workers for this process end with it)."""
+    if _RAY.pop("address", None) is not None:
+        import ray
+
+        ray.shutdown()
 
 
 def run_tasks(function: Callable[..., Any], tasks: Sequence[tuple], *, workers: int | None = None,
@@ -170,7 +184,7 @@ def run_tasks(function: Callable[..., Any], tasks: Sequence[tuple], *, workers: 
         for done, future in enumerate(as_completed(futures), start=1):
             finished(futures[future], future.result(), done)
     except BaseException:
-        close_workers()
+        _close_pool()
         raise
     return results
 
@@ -180,6 +194,7 @@ RAY_CONNECT_TIMEOUT = 5.0
 RAY_RETRIES = 3
 """How many times Ray runs a task again whose worker process died (a killed or lost node)."""
 _RAY_TASK: dict[str, Any] = {}  # the remote function, made once Ray is imported
+_RAY: dict[str, str] = {}  # the address of the cluster this process is connected to as a driver
 
 
 def _ray_task(ray: Any) -> Any:
@@ -225,7 +240,9 @@ def run_ray_tasks(function: Callable[..., Any], tasks: Sequence[tuple], *, addre
                   progress: Callable[[int, int], None] | None = None,
                   on_result: Callable[[int, Any], None] | None = None) -> list[Any]:
     """:func:`run_tasks` on the Ray cluster at ``address`` (``auto``: the one this machine runs, or
-    ``RAY_ADDRESS``'s; ``HOST:PORT`` of a head node); this process connects as its driver and disconnects after.
+    ``RAY_ADDRESS``'s; ``HOST:PORT`` of a head node). This process connects as its driver and stays connected, as
+    the local pool is kept: the cluster's worker processes for this driver, with what they imported, serve its next
+    calls until :func:`disconnect_ray` (or :func:`close_workers`, a call to another address, an exception).
 
     Raises:
         DependencyError: Ray is not installed. InvalidParameterError: no cluster answers at ``address``.
@@ -240,10 +257,13 @@ def run_ray_tasks(function: Callable[..., Any], tasks: Sequence[tuple], *, addre
     except ImportError:
         raise DependencyError("Ray is not installed: pip install 'synergrasp[ray]'") from None
     address = ray_address(address)
-    try:
-        ray.init(address=address, logging_level=logging.WARNING, log_to_driver=False, ignore_reinit_error=True)
-    except (ConnectionError, ValueError) as error:
-        raise InvalidParameterError(f"no Ray cluster at {address!r}: {' '.join(str(error).split())}") from None
+    if _RAY.get("address") != address or not ray.is_initialized():
+        disconnect_ray()
+        try:
+            ray.init(address=address, logging_level=logging.WARNING, log_to_driver=False, ignore_reinit_error=True)
+        except (ConnectionError, ValueError) as error:
+            raise InvalidParameterError(f"no Ray cluster at {address!r}: {' '.join(str(error).split())}") from None
+        _RAY["address"] = address
     total = len(tasks)
     results: list[Any] = [None] * total
     pending: dict[Any, int] = {}
@@ -265,7 +285,6 @@ def run_ray_tasks(function: Callable[..., Any], tasks: Sequence[tuple], *, addre
     except BaseException:
         for reference in pending:
             ray.cancel(reference, force=True)
+        disconnect_ray()
         raise
-    finally:
-        ray.shutdown()
     return results

@@ -46,7 +46,7 @@ from synergrasp.io import GraspWriter, read_grasps, write_grasps
 from synergrasp.io.dataset_index import (REWRITE_INTERVAL, DatasetIndex, IndexRow, append_journal, index_path, now_utc,
                                          read_index, write_index)
 from synergrasp.objects.collection import ObjectEntry
-from synergrasp.parallel import ray_address, run_ray_tasks, run_tasks
+from synergrasp.parallel import disconnect_ray, ray_address, run_ray_tasks, run_tasks
 from synergrasp.pipeline.ledger import step_key
 from synergrasp.sim.options import ValidationOptions
 
@@ -519,6 +519,8 @@ class _Run:
     def __exit__(self, kind: type | None, *_: object) -> bool:
         """Ctrl-C ends the run (``interrupted``; what finished is in the index); the index is rewritten whole."""
         self.interrupted = kind is not None and issubclass(kind, KeyboardInterrupt)
+        if self.ray is not None:
+            disconnect_ray()  # the run's calls shared one connection and the cluster's workers for it
         self.save()
         return self.interrupted
 
