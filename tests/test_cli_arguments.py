@@ -41,7 +41,9 @@ def test_numbers_that_are_not_finite_and_seeds_beyond_64_bits_are_refused(tmp_pa
                  f"The '{option}' option must be a finite number")
     _refused(capsys, ["generate", "--seed", str(2**70), "--out", str(tmp_path / "g.h5")], "[0, 2^63)")
     _refused(capsys, ["learn", str(out), "--seed", "-1", "--out", str(tmp_path / "m.h5")], "[0, 2^63)")
-    assert not out.exists() and not (tmp_path / "g.h5").exists()
+    _refused(capsys, ["demo", "--paper", "1", "--seeds", "0", "-1", "--out", str(tmp_path / "run")], "[0, 2^63)")
+    _refused(capsys, ["demo", "--paper", "2", "--seeds", "3", "--out", str(tmp_path / "run")], "is paper 1's")
+    assert not out.exists() and not (tmp_path / "g.h5").exists() and not (tmp_path / "run").exists()
 
 
 def test_an_image_size_outside_what_is_rendered_is_refused_and_a_large_one_is_drawn(tmp_path, capsys):

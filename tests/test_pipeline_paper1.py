@@ -181,3 +181,35 @@ def test_a_serial_run_writes_the_same_files(run, tmp_path):
     for part in ("demonstrations", "mapping", "networks", "experiment"):
         assert {key: value for key, value in serial["paper1"][part].items() if key != "wall_time_s"} == {
             key: value for key, value in metrics["paper1"][part].items() if key != "wall_time_s"}
+
+
+@pytest.mark.slow
+def test_further_seeds_run_the_pipeline_anew_and_the_report_shows_each(run, tmp_path):
+    """A second demonstration seed runs the whole pipeline again in OUT/seeds/seed1 (the first seed's steps are
+    kept); the metrics, the status block and the report show the experiment of each seed and the spread."""
+    from synergrasp.demonstration.folder import HAND_FILE
+    from synergrasp.io.demonstration import read_hand_recording
+    from synergrasp.report.status import status_block
+
+    out, metrics, _ = run
+    copy = tmp_path / "run"
+    shutil.copytree(out, copy)
+    lines: list[str] = []
+    again = run_demo(copy, paper=1, paper1=replace(TINY, further_seeds=(1, 0)), console=Console(write=lines.append))
+    assert [line.split(":")[0] for line in lines if line.endswith(", kept")][:4] == [
+        "demonstrate", "map", "networks", "experiment"]  # seed 0's steps, then seed 1's made anew
+    seeds = again["paper1"]["seeds"]
+    assert [o["seed"] for o in seeds] == [0, 1]  # seed 0 is the run itself, given twice
+    assert seeds[0]["success"] == [g["success"] for g in metrics["paper1"]["experiment"]["grasps"]]
+    recorded = json.loads((copy / "seeds" / "seed1" / "experiment.json").read_text())["grasps"]
+    assert seeds[1]["success"] == [g["success"] for g in recorded]
+    assert seeds[1]["success_without_correction"] == [g["success_without_correction"] for g in recorded]
+    first = read_hand_recording(copy / "demonstrations" / HAND_FILE)
+    second = read_hand_recording(copy / "seeds" / "seed1" / "demonstrations" / HAND_FILE)
+    assert not np.array_equal(first.fingertips, second.fingertips)  # another seed, other demonstrations
+    held = [sum(o["success"]) for o in seeds]
+    html = (copy / "report.html").read_text()
+    assert "The experiment over 2 demonstration seeds" in html
+    assert f"mean {np.mean(held):.1f}, {min(held)}-{max(held)}" in html
+    block = status_block(json.loads((copy / "metrics.json").read_text()))
+    assert f"Over demonstration seeds 0, 1, each run anew: held of 2 with the control {held[0]}, {held[1]}" in block

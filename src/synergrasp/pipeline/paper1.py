@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -76,6 +76,9 @@ class Paper1Settings:
         grasps: the experiment's (object spec, grasp type) pairs (paper: 5 cylinders and 5 spheres).
         reach: how each reach-to-grasp runs.
         workers: processes the grasp placement and the experiment's runs are spread over (None: all cores).
+        further_seeds: more demonstration seeds, each run through the whole pipeline again (in
+            ``OUT/seeds/seed<N>``, its own files, figures and ledger); the experiment's results of every seed and
+            their spread go beside this run's in the metrics and the report.
     """
 
     subjects: int = 5
@@ -86,6 +89,7 @@ class Paper1Settings:
     grasps: tuple[tuple[str, str], ...] = PAPER1_GRASPS
     reach: ReachOptions = field(default_factory=ReachOptions)
     workers: int | None = None
+    further_seeds: tuple[int, ...] = ()
 
 
 def _demonstrate(folder: Path, s: Paper1Settings, log: Console, ledger: Ledger, key: str) -> tuple[str, ...]:
@@ -341,6 +345,9 @@ def run_paper1(out: Path, figures: Path, settings: Paper1Settings, log: Console,
         "experiment_wall_time_s": experiment_time,
         "paper": PAPER,
     }
+    seed_runs = _further_seeds(out, s, log)
+    if seed_runs:
+        metrics["seeds"] = [_seed_outcome(s.seed, metrics["experiment"]), *seed_runs]
     experiment_rows = [
         [g.object, g.grasp, "yes" if g.seen_in_training else "no", f"{1000 * g.palm_error_m:.1f}",
          f"{np.rad2deg(g.palm_error_rad):.2f}", "yes" if g.success else "no",
@@ -389,5 +396,48 @@ def run_paper1(out: Path, figures: Path, settings: Paper1Settings, log: Console,
             figures=made,
         ),
     ]
+    if seed_runs:
+        sections[-1].tables.append(_seed_table(metrics["seeds"]))
     return metrics, sections
+
+
+def _seed_outcome(seed: int, experiment: dict) -> dict:
+    """One seed's experiment outcome: its success rates and each grasp's success, with and without correction."""
+    grasps = experiment["grasps"]
+    return {"seed": seed, "success_rate": experiment["success_rate"],
+            "success_rate_without_correction": experiment["success_rate_without_correction"],
+            "success": [g["success"] for g in grasps],
+            "success_without_correction": [g["success_without_correction"] for g in grasps]}
+
+
+def _further_seeds(out: Path, s: Paper1Settings, log: Console) -> list[dict]:
+    """The experiment's outcome of each of ``s.further_seeds`` (:func:`_seed_outcome`), each seed's pipeline run
+    into ``out/seeds/seed<N>`` (kept steps kept, as any run's); their steps are timed as one step per seed."""
+    outcomes = []
+    for seed in dict.fromkeys(n for n in s.further_seeds if n != s.seed):
+        folder = out / "seeds" / f"seed{seed}"
+        (folder / "figures").mkdir(parents=True, exist_ok=True)
+        with log.step(f"paper 1: seed {seed}"):
+            log(f"seed {seed}: the pipeline with demonstration seed {seed} into {folder}")
+            sub = Console(write=log, quiet=log.quiet)  # its lines go through, its steps are not this run's
+            seed_metrics, _ = run_paper1(folder, folder / "figures", replace(s, seed=seed, further_seeds=()), sub)
+        outcomes.append(_seed_outcome(seed, seed_metrics["experiment"]))
+    return outcomes
+
+
+def _seed_table(outcomes: list[dict]) -> Table:
+    """The experiment per demonstration seed, and the spread over the seeds."""
+    def held(outcome: dict, key: str) -> str:
+        return f"{sum(outcome[key])}/{len(outcome[key])}"
+
+    rows = [[o["seed"], held(o, "success"), held(o, "success_without_correction"),
+             " ".join("+" if ok else "-" for ok in o["success"])] for o in outcomes]
+    for key, name in (("success", "with correction"), ("success_without_correction", "without")):
+        counts = [sum(o[key]) for o in outcomes]
+        rows.append([f"spread, {name}", f"mean {np.mean(counts):.1f}, {min(counts)}-{max(counts)}", "", ""])
+    return Table(["demonstration seed", "held with correction", "held without correction",
+                  "each grasp (with correction, in the table's order)"], rows,
+                 f"The experiment over {len(outcomes)} demonstration seeds: each seed's demonstrations, mapping, "
+                 "networks and reaches made anew (the first row is the run above); the spread is the mean and the "
+                 "range of the held counts.")
 

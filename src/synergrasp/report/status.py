@@ -182,9 +182,24 @@ def _paper1(p: Mapping[str, Any]) -> list[str]:
         f"{p['paper']['best_network_to_ensemble_mse']:g}).",
         f"- Experiment: **{held}/{len(grasps)} held with the synergy-space control, {held_without}/{len(grasps)} "
         "closing straight to the networks' target.**",
+        *_seed_lines(p.get("seeds", ())),
         "",
         *_table(["object", "grasp", "seen in training", "held", "held without correction"], rows),
     ]
+
+
+def _seed_lines(outcomes: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The experiment over the run's demonstration seeds (none: no line)."""
+    if not outcomes:
+        return []
+    parts = []
+    for key, name in (("success", "with the control"), ("success_without_correction", "without")):
+        counts = [sum(o[key]) for o in outcomes]
+        parts.append(f"{name} {', '.join(map(str, counts))} (mean {sum(counts) / len(counts):.1f}, "
+                     f"{min(counts)}-{max(counts)})")
+    seeds = ", ".join(str(o["seed"]) for o in outcomes)
+    return [f"- Over demonstration seeds {seeds}, each run anew: held of {len(outcomes[0]['success'])} "
+            f"{parts[0]}; {parts[1]}."]
 
 
 def _robots(checks: Sequence[Mapping[str, Any]]) -> list[str]:
