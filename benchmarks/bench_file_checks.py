@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import argparse
 import tempfile
-import time
 from pathlib import Path
 
 import h5py
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from bench_synthesis import best_time  # this folder is on the path of a script run from it
 from synergrasp.grasp.record import GraspSet
 from synergrasp.io import _hdf5, read_grasps, write_grasps
 
@@ -30,15 +30,6 @@ def grasp_set(rows: int) -> GraspSet:
                     contacts=rng.integers(0, 6, rows))
 
 
-def best_of(function, repeats: int = 5) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return min(times)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rows", type=int, default=100_000)
@@ -47,17 +38,17 @@ def main() -> None:
         path = Path(folder) / "grasps.h5"
         write_grasps(path, grasp_set(args.rows))
         size = path.stat().st_size / 1e6
-        verified = best_of(lambda: read_grasps(path))
-        checksum = best_of(lambda: _hdf5._checksum_matches(path))
+        verified = best_time(lambda: read_grasps(path), 5)
+        checksum = best_time(lambda: _hdf5._checksum_matches(path), 5)
         original = _hdf5._checksum_matches
         _hdf5._checksum_matches = lambda _: True
         try:
-            unchecked = best_of(lambda: read_grasps(path))
+            unchecked = best_time(lambda: read_grasps(path), 5)
         finally:
             _hdf5._checksum_matches = original
         with h5py.File(path, "r+") as handle:
             handle.attrs["note"] = "edited"
-        edited = best_of(lambda: read_grasps(path), repeats=3)
+        edited = best_time(lambda: read_grasps(path), 3)
     print(f"grasp file of {args.rows} rows, {size:.1f} MB")
     print(f"  read, checksum skipped (baseline): {1e3 * unchecked:8.1f} ms")
     print(f"  read, checksum verified:           {1e3 * verified:8.1f} ms  ({verified / unchecked:.2f}x; the "
