@@ -1,7 +1,15 @@
 """Test session set-up: import synergrasp first, so that MUJOCO_GL=egl is set before any test module imports mujoco
-(MuJoCo chooses its OpenGL back end when it is imported)."""
+(MuJoCo chooses its OpenGL back end when it is imported); Ctrl-C as a terminal delivers it."""
+
+import signal
 
 import synergrasp  # noqa: F401
+
+# A shell's background job (``cmd &``, nohup) starts with SIGINT ignored, and an ignored SIGINT stays ignored in
+# the processes it starts (synergrasp keeps it so on purpose): the tests that press Ctrl-C would see nothing.
+# Python's own handler here gives every command the tests start SIGINT's default, as at a terminal.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 from hypothesis import HealthCheck, settings  # noqa: E402
 
