@@ -432,9 +432,9 @@ def _seed_table(outcomes: list[dict]) -> Table:
 
     rows = [[o["seed"], held(o, "success"), held(o, "success_without_correction"),
              " ".join("+" if ok else "-" for ok in o["success"])] for o in outcomes]
-    for key, name in (("success", "with correction"), ("success_without_correction", "without")):
-        counts = [sum(o[key]) for o in outcomes]
-        rows.append([f"spread, {name}", f"mean {np.mean(counts):.1f}, {min(counts)}-{max(counts)}", "", ""])
+    spread = [f"mean {np.mean(counts):.1f}, {min(counts)}-{max(counts)}"
+              for counts in ([sum(o[key]) for o in outcomes] for key in ("success", "success_without_correction"))]
+    rows.append(["spread", *spread, ""])
     return Table(["demonstration seed", "held with correction", "held without correction",
                   "each grasp (with correction, in the table's order)"], rows,
                  f"The experiment over {len(outcomes)} demonstration seeds: each seed's demonstrations, mapping, "
