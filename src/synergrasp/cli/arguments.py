@@ -66,7 +66,8 @@ def check_arguments(args: argparse.Namespace) -> None:
         for item in _values(value):
             if isinstance(item, float) and not math.isfinite(item):
                 raise InvalidParameterError(f"The '{_option(name)}' option must be a finite number. Got {item}.")
-            if (name in ("seed", "seeds") or name.endswith("_seed")) and isinstance(item, int) and not 0 <= item < SEED_LIMIT:
+            seed = name in ("seed", "seeds") or name.endswith("_seed")
+            if seed and isinstance(item, int) and not 0 <= item < SEED_LIMIT:
                 raise InvalidParameterError(f"The '{_option(name)}' option must be an integer in [0, 2^63). "
                                             f"Got {item}.")
             if name == "workers" and isinstance(item, int) and item < 1:
