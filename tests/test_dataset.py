@@ -412,7 +412,8 @@ def test_a_dataset_on_a_local_ray_cluster_survives_a_killed_worker_and_equals_th
                                progress=kill_a_busy_worker)
         assert not parallel._RAY  # the run disconnected at its end
         # calls in a row share one connection and its workers, with what they imported and their one BLAS thread
-        worker_pid = lambda state: os.getpid()  # noqa: E731  (a lambda travels by value: Ray's workers cannot import tests)
+        # a lambda travels by value: Ray's workers cannot import the tests
+        worker_pid = lambda state: os.getpid()  # noqa: E731
         first, second = (run_ray_tasks(worker_pid, [()] * 4, address=f"127.0.0.1:{port}") for _ in range(2))
         assert set(second) <= set(first) and os.getpid() not in first
         parallel.close_workers()

@@ -49,27 +49,27 @@ THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"
 """The environment variables that set the thread count of the BLAS and OpenMP libraries a process loads."""
 
 
-def _one_thread_per_library() -> None:
-    """In a worker process: one thread for each BLAS and OpenMP library, those loaded now (threadpoolctl) and those
-    loaded later (they read :data:`THREAD_VARIABLES` as they load)."""
+def _one_thread_per_library() -> Any:
+    """One thread for each BLAS and OpenMP library of this process, those loaded now (threadpoolctl) and those
+    loaded later (they read :data:`THREAD_VARIABLES` as they load); returns the threadpoolctl limiter (its
+    ``restore_original_limits()`` undoes the first part)."""
     from threadpoolctl import threadpool_limits
 
     os.environ.update(dict.fromkeys(THREAD_VARIABLES, "1"))
-    threadpool_limits(limits=1)
+    return threadpool_limits(limits=1)
 
 
 @contextlib.contextmanager
 def _one_thread_here() -> Iterator[None]:
-    """Tasks run in this process: one thread for each BLAS and OpenMP library while they run. The libraries loaded
-    before get their thread counts back after; one first loaded by a task keeps its one thread."""
-    from threadpoolctl import threadpool_limits
-
+    """Tasks run in this process: :func:`_one_thread_per_library` while they run. The libraries loaded before get
+    their thread counts back after, and the environment its variables; one first loaded by a task keeps its one
+    thread."""
     saved = {name: os.environ.get(name) for name in THREAD_VARIABLES}
-    os.environ.update(dict.fromkeys(THREAD_VARIABLES, "1"))
+    limits = _one_thread_per_library()
     try:
-        with threadpool_limits(limits=1):
-            yield
+        yield
     finally:
+        limits.restore_original_limits()
         for name, value in saved.items():
             if value is None:
                 os.environ.pop(name, None)
@@ -79,7 +79,7 @@ def _one_thread_here() -> Iterator[None]:
 
 def _run_in_worker(call: int, shared: bytes, function: Callable[..., Any], task: tuple) -> Any:
     if "call" not in _STATE:
-        _one_thread_per_library()  # the first task this process takes (a pool's worker or Ray's)
+        _one_thread_per_library()  # for good, from the first task this worker takes (a pool's or Ray's)
     if _STATE.get("call") != call:
         _STATE.clear()  # the previous call's state goes before this call's is made
         setup, setup_args = pickle.loads(shared)

@@ -241,11 +241,11 @@ def read_array(dataset: h5py.Dataset, *, allow_nan: bool = False, allow_infinite
                                     f"Got dtype {dataset.dtype} instead.")
     array = dataset[()]
     if array.dtype.kind == "f":
-        bad = (np.zeros(array.shape, dtype=bool) if allow_nan else np.isnan(array)) | (
-            np.zeros(array.shape, dtype=bool) if allow_infinite else np.isinf(array))
+        bad = ~np.isfinite(array) & ~(allow_nan & np.isnan(array)) & ~(allow_infinite & np.isinf(array))
         if bad.any():
-            where = f" at row {int(np.argwhere(bad)[0, 0])}" if array.ndim else ""
-            value = array[tuple(np.argwhere(bad)[0])] if array.ndim else array
+            first = tuple(np.argwhere(bad)[0])
+            where = f" at row {int(first[0])}" if array.ndim else ""
+            value = array[first]
             allowed = " (or infinite)" if allow_infinite else " (or NaN)" if allow_nan else ""
             raise InvalidParameterError(f"The {dataset.name.lstrip('/')!r} dataset must be finite{allowed}. Got "
                                         f"{value}{where} instead.")

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from synergrasp.ensemble import HAND_OUTPUT_NAMES, HandCoupling, object_features
+from synergrasp.ensemble import HAND_OUTPUT_NAMES, HandCoupling, grasp_type_bit, object_features
 from synergrasp.errors import InvalidParameterError
 from synergrasp.io.dataset_index import index_path, read_index
 from synergrasp.io.robot_grasps import RobotGrasps
@@ -30,7 +30,7 @@ from synergrasp.pipeline.dataset import training_sets
 from synergrasp.spatial import matrix_to_quat
 
 DATASET_GRASP_TYPE = "power"
-"""The grasp type every dataset row is given (its input bit 0)."""
+"""The grasp type every dataset row is given."""
 MIN_OBJECTS = 3
 """Objects with held grasps a dataset needs (the Cartesian synergies' PCA needs three poses)."""
 
@@ -66,7 +66,8 @@ def dataset_robot_grasps(folder: str | os.PathLike[str]) -> RobotGrasps:
     n = len(held)
     columns = {"object_spec": tuple(entry.spec for entry, *_ in held), "object_family": tuple(families),
                "object_dimensions": np.array(dimensions), "grasp_type": (DATASET_GRASP_TYPE,) * n,
-               "grasp_type_bit": np.zeros(n, dtype=np.int64), "hand_motors": joints,
+               "grasp_type_bit": np.array([grasp_type_bit(f, DATASET_GRASP_TYPE) for f in families], dtype=np.int64),
+               "hand_motors": joints,
                "hand_synergies": basis.transform(joints), "palm_position": position, "palm_quaternion": quaternion,
                "arm_synergies": poses.transform(position, quaternion),
                "epsilon": np.concatenate([grasp.epsilon for grasp in best])}

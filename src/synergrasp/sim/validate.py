@@ -317,7 +317,6 @@ def validate_grasps(
     )
 
 
-
 def check_joint_names(grasps: GraspSet, hand: RobotModel) -> None:
     """InvalidParameterError unless the set's joints are the hand's, in its order."""
     if tuple(grasps.joint_names) != tuple(hand.joint_names):
