@@ -25,7 +25,7 @@ import numpy as np
 OBJECTS = {"sphere 7 cm": "sphere:diameter=0.07", "cylinder 5 x 20 cm": "cylinder:diameter=0.05,height=0.2",
            "box 6 x 6 x 12 cm": "box:length=0.06,width=0.06,height=0.12"}
 
-PROTOCOLS = {"default": [], "--at-grasp --no-hold": ["--at-grasp", "--no-hold"],
+PROTOCOLS = {"default": [], "--squeeze-held": ["--squeeze-held"], "--at-grasp --no-hold": ["--at-grasp", "--no-hold"],
              "--protocol dexgraspbench": ["--protocol", "dexgraspbench"]}
 """The ``validate`` flags of each protocol column."""
 

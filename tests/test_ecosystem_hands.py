@@ -48,3 +48,17 @@ def test_allegro_as_shipped_holds_most_feasible_grasps_closed_from_the_grasp(all
     options = ValidationOptions(execution=ExecutionOptions(retreat=0.0, opening=0.0, hold_object=False))
     _, result = validate_grasp_set(feasible, hand, sphere, options=options, workers=1)
     assert result.success.mean() >= 0.3
+
+
+def test_allegro_holds_more_when_the_object_is_released_at_the_grasp_than_after_a_held_squeeze(allegro_grasps):
+    """The default protocol lets the held object go once the fingers rest at the grasp and squeezes it free; the
+    earlier one (``squeeze_held``) loaded the held object with the servos' whole squeeze, then let it go at once,
+    and the release threw it out of the hand. Measured 5 against 2 of these 16 feasible grasps, 65 against 28 of
+    96 over the three objects of docs/benchmarks.md."""
+    hand, sphere, grasps = allegro_grasps
+    feasible = grasps.select(np.flatnonzero(grasps.feasible))
+    held = {}
+    for squeeze_held in (False, True):
+        options = ValidationOptions(execution=ExecutionOptions(squeeze_held=squeeze_held))
+        held[squeeze_held] = int(validate_grasp_set(feasible, hand, sphere, options=options, workers=1)[1].success.sum())
+    assert held[False] >= held[True] + 2

@@ -165,8 +165,12 @@ def test_validate_no_hold_is_recorded_and_the_wrapping_grasp_still_holds(tmp_pat
     assert validated.success.tolist() == [True, False]
     assert not validated.attrs["sim_hold_object"] and validated.attrs["sim_lock"]  # the Barrett's joints lock
     assert main(["validate", str(source), "--json"]) == 0
-    assert read_grasps(source).attrs["sim_hold_object"]
+    assert read_grasps(source).attrs["sim_hold_object"] and not read_grasps(source).attrs["sim_squeeze_held"]
     assert read_grasps(source).attrs["sim_retreat"] == ExecutionOptions().retreat > 0
+    assert main(["validate", str(source), "--out", str(copy), "--squeeze-held", "--json"]) == 0
+    capsys.readouterr()
+    validated = read_grasps(copy)  # the wrapping grasp holds whichever way it is squeezed
+    assert validated.attrs["sim_squeeze_held"] and validated.success.tolist() == [True, False]
 
 
 def test_validate_at_grasp_starts_from_the_grasp_itself(tmp_path, capsys, grasp_file_rows):

@@ -18,9 +18,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "validate",
         help="execute grasps in MuJoCo and test them under gravity; write the success column",
-        description="Place the hand at each grasp (backed off along its approach, fingers opened), approach, close "
-        "with force-limited actuators (Barrett: TorqueSwitch) while the object is held, release it to settle in the "
-        "hand (Barrett: joints then locked, its drives are not back-drivable), then apply gravity along +-x, +-y, "
+        description="Place the hand at each grasp (backed off along its approach, fingers opened), approach and close "
+        "to the grasp while the object is held, release it, squeeze it with force-limited actuators (Barrett: "
+        "TorqueSwitch) and let it settle in the hand (Barrett: joints then locked, its drives are not "
+        "back-drivable), then apply gravity along +-x, +-y, "
         "+-z of the object frame for --test-time seconds each. A grasp succeeds when the object stays within --max-translation and "
         "--max-rotation of its pose relative to the hand. Writes the 'success' column into FILE (atomically) or "
         "into a copy (--out).",
@@ -47,7 +48,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help=f"allowed object rotation [deg] (default {np.rad2deg(defaults.max_rotation):g})")
     parser.add_argument("--no-hold", action="store_true",
                         help="leave the object free while the hand approaches and closes (default: held at its "
-                        "start pose, as by a support, and released to settle before the test)")
+                        "start pose, as by a support, and released once the fingers rest at the grasp)")
+    parser.add_argument("--squeeze-held", action="store_true",
+                        help="squeeze the object while it is still held and release it only to settle (the "
+                        "protocol before the release at the grasp: the servos' load on the held object lets go at "
+                        "once)")
     parser.add_argument("--at-grasp", action="store_true",
                         help="start each grasp at its own pose and posture, then close (default: backed off "
                         f"{defaults.execution.retreat:g} m along the approach, closing coordinates opened by "
@@ -81,11 +86,12 @@ def _options(args: argparse.Namespace):
     return ValidationOptions(**{name: value for name, value in given.items() if value is not None},
                              test="lift" if lift else "gravity",
                              execution=ExecutionOptions(hold_object=not (args.no_hold or lift),
+                                                        squeeze_held=args.squeeze_held,
                                                         **({"retreat": 0.0, "opening": 0.0} if args.at_grasp else {})))
 
 
 _SYNERGRASP_ONLY = ("friction", "mass", "condim", "test_time", "max_translation", "max_rotation", "no_hold",
-                    "at_grasp")
+                    "at_grasp", "squeeze_held")
 
 
 def run_validate(args: argparse.Namespace) -> int:

@@ -10,11 +10,16 @@ One execution, from ``mj_resetData``:
    the fingertips keep the grasp's value throughout.
 2. **Approach.** The mocap target moves in a straight line to the grasp pose in ``approach_time``; the weld drags
    the base along. With ``hold_object`` (default) the object is held at its start pose, as by the support a real
-   object rests on, until the settle; without, it is free and the first link to touch it pushes it away.
+   object rests on, until the fingers rest at the grasp; without, it is free and the first link to touch it pushes it away.
 3. **Close.** Each closing actuator's servo target moves at constant speed (over ``ramp_fraction`` of
    ``close_time``) from the pre-grasp to ``closing`` past the grasp's value in its closing direction (clipped), so
    a finger that meets the object stalls against it and the servo's force limit (the MJCF ``forcerange``) sets the
-   grip.
+   grip. With ``hold_object``, the targets first stop at the grasp's own values for ``close_time`` (the fingers
+   come to rest on the held object, each at its contact), the object is released, and only then do they move on to
+   ``closing`` past them over ``ramp_fraction`` of ``squeeze_time``: the squeeze builds up on a free object, which
+   moves slowly to where the fingers balance. (``squeeze_held``: the squeeze builds up on the held object, which
+   is released only for the settle; the servos' whole load on it then lets go at once, which throws many objects
+   out of the hand: docs/benchmarks.md.)
 4. **TorqueSwitch** (hands with clutches, :attr:`PhysicsScene.switches`): the coupling distal = proximal / 3 is a
    joint equality. A finger is *blocked* when its proximal link is in contact, its proximal servo is saturated
    (|force| >= ``switch_effort`` x its limit) and its proximal joint is slower than ``switch_speed``, over
@@ -24,9 +29,9 @@ One execution, from ``mj_resetData``:
    pushing toward its target (the real clutch holds the proximal link where it stopped, loaded), and the motor
    added on the distal joint applies the proximal motor's torque limit, so the distal link alone keeps closing until
    it meets the object or its joint limit. That models the BH8 breakaway: the proximal link stops, the distal closes.
-5. **Settle** for ``settle_time`` with the targets held, the object released (``hold_object``) so that it finds
-   its place in the hand. Then, with ``lock`` (default for the Barrett's worm-gear drives), every hand joint is held
-   where it is: a load on the object no longer back-drives the force-limited servos.
+5. **Settle** for ``settle_time`` with the targets held and the object free. Then, with ``lock`` (default for the
+   Barrett's worm-gear drives), every hand joint is held where it is: a load on the object no longer back-drives
+   the force-limited servos.
 
 Gravity stays as the scene has it (zero), as in DexGraspNet's closing; tests (:mod:`synergrasp.sim.validate`) turn
 it on afterwards.
@@ -138,13 +143,16 @@ def execute_grasp(
     data.mocap_pos[scene.mocap] = position
 
     switched = np.zeros(len(scene.switches), dtype=bool)
-    if close:
-        blocked_checks = np.zeros(len(scene.switches), dtype=np.int64)
-        limits = np.array([model.actuator_ctrlrange[s.distal_actuator, 1] for s in scene.switches])
+    blocked_checks = np.zeros(len(scene.switches), dtype=np.int64)
+    limits = np.array([model.actuator_ctrlrange[s.distal_actuator, 1] for s in scene.switches])
+
+    def close_to(begin: np.ndarray, end: np.ndarray, duration: float) -> None:
+        """Ramp the servo targets from ``begin`` to ``end`` over ``ramp_fraction`` of ``duration`` [s], then hold
+        them; every check, release the clutches of the fingers that are blocked."""
 
         def clutch(fraction: float) -> None:
             ramp = min(1.0, fraction / options.ramp_fraction)
-            scene.set_servo_targets(data, opened + ramp * (target - opened))
+            scene.set_servo_targets(data, begin + ramp * (end - begin))
             touching = set(model.geom_bodyid[data.contact.geom[:data.ncon]].ravel().tolist())
             for k, switch in enumerate(scene.switches):
                 if switched[k]:
@@ -158,7 +166,14 @@ def execute_grasp(
                     data.eq_active[switch.coupling] = 0
                     data.ctrl[switch.distal_actuator] = limits[k]
 
-        _run(scene, data, options.close_time, options.check_interval, clutch)
+        _run(scene, data, duration, options.check_interval, clutch)
+
+    if close and held and not options.squeeze_held:
+        close_to(opened, hand.clip_actuated(actuated), options.close_time)  # held: the fingers come to rest at the grasp
+        data.eq_active[scene.hold] = 0
+        close_to(hand.clip_actuated(actuated), target, options.squeeze_time)  # free: the squeeze moves it where the fingers balance
+    elif close:
+        close_to(opened, target, options.close_time)
     if held:
         data.eq_active[scene.hold] = 0
     _run(scene, data, options.settle_time, options.check_interval)

@@ -53,7 +53,9 @@ class ExecutionOptions:
         opening: opening of each closing actuator at the pre-grasp [rad].
         closing: servo target beyond the grasp's value of each closing actuator [rad].
         approach_time: duration of the straight-line approach [s].
-        close_time: duration of the closing [s].
+        close_time: duration of the closing [s] (with ``hold_object``: to the grasp's own posture).
+        squeeze_time: with ``hold_object`` (and not ``squeeze_held``), duration of the squeeze after the object is
+            released [s]: the servo targets move from the grasp to ``closing`` past it.
         ramp_fraction: the servo targets move linearly from the pre-grasp to the closing targets over this
             fraction of ``close_time`` (a speed-limited closing: fingers meet the object slowly), then hold.
         settle_time: duration with the final targets held, after closing [s].
@@ -63,7 +65,11 @@ class ExecutionOptions:
         switch_checks: consecutive blocked checks before the clutch releases.
         hold_object: the object is held at its start pose (the scene's :data:`~synergrasp.sim.scene.OBJECT_HOLD`
             weld, a support like the table under a real object) during the approach and the closing, and released
-            for the settle; False leaves it free throughout (the first fingers to touch it push it away).
+            once the fingers rest at the grasp; False leaves it free throughout (the first fingers to touch it
+            push it away).
+        squeeze_held: with ``hold_object``, squeeze the object while it is still held and release it only for the
+            settle (the protocol before the release at the grasp; the servos' load on the held object then lets go
+            at once).
         lock: after the settle, hold every hand joint where it is (a non-backdrivable drive; the contacts keep
             their preload under load); None: for a hand whose sidecar says ``backdrivable = false``.
     """
@@ -73,6 +79,7 @@ class ExecutionOptions:
     closing: float = 0.3
     approach_time: float = 0.2
     close_time: float = 0.6
+    squeeze_time: float = 0.4
     settle_time: float = 0.2
     ramp_fraction: float = 0.75
     check_interval: float = 0.01
@@ -80,10 +87,12 @@ class ExecutionOptions:
     switch_speed: float = 0.05
     switch_checks: int = 3
     hold_object: bool = True
+    squeeze_held: bool = False
     lock: bool | None = None
 
     def __post_init__(self) -> None:
-        for name in ("retreat", "opening", "closing", "approach_time", "close_time", "settle_time", "switch_speed"):
+        for name in ("retreat", "opening", "closing", "approach_time", "close_time", "squeeze_time", "settle_time",
+                     "switch_speed"):
             check_positive(name, getattr(self, name), allow_zero=True)
         check_positive("check_interval", self.check_interval)
         check_positive("switch_effort", self.switch_effort)

@@ -340,7 +340,7 @@ def validate_grasp_set(grasps: GraspSet, hand: RobotModel, obj: GraspObject, *,
 
     The physics settings are recorded in the set's attrs (``sim_friction``, ``sim_density`` or ``sim_mass``,
     ``sim_condim``, ``sim_gravity``, ``sim_test_time``, ``sim_max_translation``, ``sim_max_rotation``,
-    ``sim_max_start_penetration``, ``sim_noslip_iterations``, ``sim_hold_object``, ``sim_retreat``,
+    ``sim_max_start_penetration``, ``sim_noslip_iterations``, ``sim_hold_object``, ``sim_squeeze_held``, ``sim_retreat``,
     ``sim_opening``, ``sim_lock``).
     """
     return validate_grasp_sets([grasps], hand, obj, options=options, workers=workers, progress=progress)[0]
@@ -373,6 +373,7 @@ def validate_grasp_sets(sets: Sequence[GraspSet], hand: RobotModel, obj: GraspOb
         **({"sim_lift_height": options.lift_height} if options.test == "lift" else {}),
         "sim_noslip_iterations": options.noslip_iterations,
         "sim_hold_object": options.execution.hold_object,
+        "sim_squeeze_held": options.execution.squeeze_held,
         "sim_retreat": options.execution.retreat,
         "sim_opening": options.execution.opening,
         "sim_lock": options.execution.lock if options.execution.lock is not None else not hand.backdrivable,
