@@ -33,7 +33,7 @@ R_ROBOTPALM_HUMANPALM = axis_angle_matrix(np.array([1.0, 0.0, 0.0]), 0.4)
 """An arbitrary hand mapping rotation (human palm axes in the robot palm frame)."""
 JOINT_TOLERANCE = 1e-7
 """[rad] and [m]. The chain-1 and direct solves stop at a task error of 1e-9, chain 2 when its steps fall below
-1e-12 rad, which leaves the elbow flexion (pulled at ELBOW_GAIN T = 0.2 per step along a null-space direction that
+1e-12 rad, which leaves the elbow flexion (pulled at NULL_GAIN T = 0.2 per step along a null-space direction that
 may hold little of joint 4) within about 1e-9 rad. The smallest singular values of the chains' Jacobians along these
 reaches are about 0.3 (0.1 for the whole arm), so joint errors are a few 1e-9 rad and points (under 1 m from the
 base) a few 1e-9 m off. The swivel angle is a point's offset over the elbow's distance from the shoulder-wrist line
@@ -193,3 +193,23 @@ def test_recordings_exported_as_mvn_writes_them_map_to_the_same_motion(mapped, t
                           mapped.geometry)
     for name in ("shoulder", "elbow", "wrist", "R_upper_arm", "R_palm", "palm", "elbow_flexion"):
         np.testing.assert_allclose(getattr(motion, name), getattr(mapped.motion, name), atol=1e-12, err_msg=name)
+
+
+def test_a_human_posture_past_a_joint_limit_still_puts_the_palm_on_its_target(tmp_path):
+    """The recorded "human" raises its upper arm past the LWR's joint 2 limit (2.3 rad against 2.09): joints 1-3
+    cannot copy it, and the chains alone left the palm 0.13 m off its target here (0.38-0.44 m on three
+    demonstrations of the demo). Limit-aware, the human-like mapping reaches the palm pose within the limits, as
+    the direct mapping does."""
+    arm = instrumented_arm(load_robot("kuka_lwr4"))
+    assert arm.joint_upper[1] < 2.3
+    reaches = np.array([[[0.2, 0.5, -0.3, 0.9, 0.4, -0.6, 0.1], [0.4, 2.3, 0.2, 1.2, -0.2, -0.8, 0.5]]])
+    s = TAU**3 * (10 - 15 * TAU + 6 * TAU**2)
+    frames = _robot_frames(arm, reaches[:, :1] + s[None, :, None] * (reaches[:, 1:] - reaches[:, :1]))
+    write_mvnx(tmp_path / "reach.mvnx", _recording(frames, 0))
+    geometry = arm_geometry(arm, PALM_IN_FLANGE)
+    motion = human_motion([read_mvnx(tmp_path / "reach.mvnx")], np.array([DEFAULT_HAND_LENGTH]),
+                          R_ROBOTPALM_HUMANPALM, geometry)
+    direct, human_like, reachable = map_arm(arm, motion, geometry)
+    assert reachable.all() and direct.palm_position_error.max() < 1e-6
+    assert human_like.palm_position_error.max() < 1e-6 and human_like.palm_orientation_error.max() < 1e-6
+    assert np.all((human_like.joints >= arm.joint_lower) & (human_like.joints <= arm.joint_upper))

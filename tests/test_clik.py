@@ -133,3 +133,28 @@ def test_palm_axes_point_distal_along_the_fingers_and_radial_to_the_thumb(name):
     assert distal[middle] > 0.9 * np.linalg.norm([radial[middle], distal[middle], palmar[middle]])
     assert radial[thumb] > 0 and palmar[thumb] > 0
     assert radial[index] > radial[little]
+
+
+def test_joint_limits_as_constraints_keep_the_task_where_clipping_fights_it():
+    """The null-space objective pulls j1 to 0.6 past its limit 0.3. Clipped after each step (``project``), j1 sits
+    at 0.3 and the task's share of each step assumed it moved, so the orientation error settles at 0.012; with the
+    limits as constraints (``bounds``) j1 stops short of its limit, the other joints do the task, and the error
+    vanishes."""
+    model = compile_model(mujoco.MjModel.from_xml_string(ORIENTATION_CHAIN), name="chain", sidecar={"kind": "arm"})
+    rng = np.random.default_rng(3)
+    q_goal = rng.uniform(-0.6, 0.6, (5, 4))
+    q_goal[:, 0] = rng.uniform(-0.6, 0.1, 5)
+    target = matrix_to_quat(site_poses(model, q_goal, ["tip"]).rotation[:, 0])
+    lower, upper = np.full(4, -1.0), np.array([0.3, 1.0, 1.0, 1.0])
+    null = lambda q: np.eye(4)[0] * 20.0 * (0.6 - q[:, :1])  # noqa: E731
+    task = pose_residual(model, JointMap(np.eye(4), np.zeros(4)), "tip", target_quaternion=target)
+    settings = ClikSettings(tolerance=0.0, step_tolerance=0.0, max_iterations=3000)
+    errors = {}
+    for name, limits in (("clipped", {"project": lambda q: np.clip(q, lower, upper)}),
+                         ("bounded", {"bounds": (lower, upper)})):
+        result = solve_clik(task, np.zeros((5, 4)), settings, null_velocity=null, **limits)
+        assert np.all((result.q >= lower) & (result.q <= upper))
+        assert np.all(result.q[:, 0] > 0.29)  # pulled up to its limit, or nearly
+        reached = matrix_to_quat(site_poses(model, result.q, ["tip"]).rotation[:, 0])
+        errors[name] = np.max(np.abs(quaternion_error(target, reached)))
+    assert errors["bounded"] < 1e-10 < 1e-3 < errors["clipped"]

@@ -127,6 +127,54 @@ def clik_step(
     return q + settings.dt * qdot
 
 
+def bounded_clik_step(
+    q: np.ndarray,
+    error: np.ndarray,
+    jacobian: np.ndarray,
+    settings: ClikSettings,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    null_velocity: np.ndarray | None = None,
+) -> np.ndarray:
+    """:func:`clik_step` with the joint limits ``lower``, ``upper`` (n,) as constraints, the task first.
+
+    The task: a joint its step would carry past a limit stops at it, and the task is left to the other joints, again
+    until no free joint crosses a limit (the saturation in the null space of Flacco, De Luca and Khatib 2012,
+    without its task scaling). Then the null-space velocity, in the null space of the joints still free: a joint it
+    would carry past a limit keeps its task velocity and leaves the null space to the others. A joint at a limit
+    leaves it whenever its step moves it inward; the null-space velocity never costs the task."""
+    batch, n = q.shape
+    gain = np.asarray(settings.gain, dtype=np.float64)
+
+    def free_projection(free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return damped_pseudo_inverse(np.where(free[:, None, :], jacobian, 0.0), settings.damping,
+                                     settings.singular_threshold)
+
+    free = np.ones((batch, n), dtype=bool)
+    stopped = np.zeros((batch, n))  # [rad/s] the velocities of the joints stopped at a limit
+    for _ in range(n):
+        J_pinv, projector = free_projection(free)
+        task = gain * error - np.einsum("bij,bj->bi", jacobian, stopped)
+        qdot = np.where(free, np.einsum("bij,bj->bi", J_pinv, task), stopped)
+        step = q + settings.dt * qdot
+        crossing = free & ((step < lower) | (step > upper))
+        if not crossing.any():
+            break
+        stopped = np.where(crossing, (np.clip(step, lower, upper) - q) / settings.dt, stopped)
+        free &= ~crossing
+    if null_velocity is not None:
+        for _ in range(n):
+            secondary = np.einsum("bij,bj->bi", projector, np.where(free, null_velocity, 0.0))
+            step = q + settings.dt * (qdot + secondary)
+            crossing = free & ((step < lower) | (step > upper))
+            if not crossing.any():
+                break
+            free &= ~crossing
+            _, projector = free_projection(free)
+        qdot = qdot + np.where(free, secondary, 0.0)
+    return np.clip(q + settings.dt * qdot, lower, upper)
+
+
 def solve_clik(
     residual: Residual,
     q0: np.ndarray,
@@ -134,6 +182,7 @@ def solve_clik(
     *,
     null_velocity: NullVelocity | None = None,
     project: Projection | None = None,
+    bounds: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> ClikResult:
     """Iterate the CLIK law from ``q0`` (batch, n) until each problem converges or ``max_iterations`` pass.
 
@@ -145,7 +194,9 @@ def solve_clik(
         q0: (batch, n) initial configurations.
         settings: gains and stopping rules.
         null_velocity: optional secondary objective, see :data:`NullVelocity`.
-        project: optional map applied after each step (joint limits).
+        project: optional map applied after each step (joint limits clipped: the task does not know of them).
+        bounds: optional joint limits (lower (n,), upper (n,)) as constraints of each step
+            (:func:`bounded_clik_step`): the task and the null-space velocity are done by the joints not at a limit.
     """
     q = np.array(q0, dtype=np.float64, ndmin=2)
     batch = q.shape[0]
@@ -160,7 +211,9 @@ def solve_clik(
         qdot0 = None if null_velocity is None else null_velocity(q)
         rows = np.flatnonzero(active)  # only the problems still moving pay for a step (the SVD)
         q_new = q.copy()
-        q_new[rows] = clik_step(q[rows], error[rows], J[rows], settings, None if qdot0 is None else qdot0[rows])
+        null = None if qdot0 is None else qdot0[rows]
+        q_new[rows] = (clik_step(q[rows], error[rows], J[rows], settings, null) if bounds is None else
+                       bounded_clik_step(q[rows], error[rows], J[rows], settings, *bounds, null))
         if project is not None:
             q_new = project(q_new)
         moved = np.max(np.abs(q_new - q), axis=-1) > settings.step_tolerance

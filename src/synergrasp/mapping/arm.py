@@ -1,5 +1,10 @@
 """Human-to-robot arm mapping from MVNX recordings: (a) direct palm-pose CLIK on all 7 joints; (b) the human-like
-two-chain mapping of paper 1, eqs. (1)-(4), with the elbow flexion tracked in the null space of the second chain.
+two-chain mapping of paper 1, eqs. (1)-(4), with the elbow flexion tracked in the null space of the second chain,
+aware of the joint limits: where it ends with a joint at its limit (the human posture lies outside the robot's
+range, as an upper arm raised past the LWR's joint 2 does), the chains cannot copy the human and would leave the
+palm far from its target, so the palm pose becomes the task of the whole arm (the direct mapping's final solve) and
+the human-like posture its null-space objective: the palm reaches its target where the limits let any posture reach
+it, and the arm stays as close to the human-like posture as that allows.
 
 Frames. MVN global (z up) vectors are expressed in the robot base frame by R_bs = R_z(alpha)^T R_s^T (eq. 1: the
 sternum frame T8 turned by alpha = pi about z); the human shoulder sits on the robot shoulder (the axis point of
@@ -43,12 +48,12 @@ from synergrasp.spatial import matrix_to_quat, quat_to_matrix, rotation_about_z,
 ALPHA = np.pi  # [rad] eq. (1): rotation about z aligning the MVN global frame with the robot base frame
 SAMPLES = 24  # resampled instants of each reach that the CLIK tracks
 START_FRACTION = 0.3  # the mapping starts at this fraction of the reach (the human palm near the hip is out of reach)
-ELBOW_GAIN = 200.0  # [1/s] null-space gain of the elbow flexion (K T = 0.2 per step)
+NULL_GAIN = 200.0  # [1/s] null-space gain of the elbow flexion and of the human-like posture (K T = 0.2 per step)
 _TRACK = ClikSettings(max_iterations=15)
 _FINAL = ClikSettings(max_iterations=1500, tolerance=1e-9)
 _FINAL_NULL = ClikSettings(max_iterations=_FINAL.max_iterations, tolerance=0.0)
 """Chain 2's final solves go on until the steps vanish: stopping at a small orientation error would also stop the
-elbow flexion's null-space motion (slower: ELBOW_GAIN T = 0.2 per step against the task's 0.5) short of its goal."""
+elbow flexion's null-space motion (slower: NULL_GAIN T = 0.2 per step against the task's 0.5) short of its goal."""
 _ARM_SITES = ("shoulder", "elbow", "elbow_frame", "wrist")
 _CHAIN_1, _CHAIN_2 = (0, 1, 2), (3, 4, 5, 6)
 _SEEDS_1 = np.array([[a1, a2, 0.0] for a1 in (0.0, np.pi / 2, -np.pi / 2, np.pi - 0.01) for a2 in (-1.0, 1.0)])
@@ -201,12 +206,17 @@ def swivel_angle(shoulder: np.ndarray, elbow: np.ndarray, wrist: np.ndarray) -> 
     return np.arctan2(np.sum(offset * side, -1), np.sum(offset * down, -1))
 
 
+def _palm_pose(arm: RobotModel, q: np.ndarray, geometry: ArmGeometry) -> tuple[np.ndarray, np.ndarray]:
+    """The mounted hand's palm position (N, 3) [m] and axes (N, 3, 3), base frame, at arm joints ``q`` (N, 7)."""
+    flange = site_poses(arm, q, [arm.flange_site])
+    flange_p, flange_R = flange.position[:, 0], flange.rotation[:, 0]
+    return flange_p + np.einsum("bij,j->bi", flange_R, geometry.palm_in_flange[0]), flange_R @ geometry.palm_in_flange[1]
+
+
 def _measures(arm: RobotModel, q: np.ndarray, motion: HumanArmMotion, palm_target: tuple[np.ndarray, np.ndarray],
               geometry: ArmGeometry) -> ArmMapping:
-    poses = site_poses(arm, q, [*_ARM_SITES, arm.flange_site])
-    flange_p, flange_R = poses.position[:, -1], poses.rotation[:, -1]
-    palm_p = flange_p + np.einsum("bij,j->bi", flange_R, geometry.palm_in_flange[0])
-    palm_R = flange_R @ geometry.palm_in_flange[1]
+    poses = site_poses(arm, q, list(_ARM_SITES))
+    palm_p, palm_R = _palm_pose(arm, q, geometry)
     shoulder, elbow, wrist = poses.position[:, 0], poses.position[:, 1], poses.position[:, 3]
     human = swivel_angle(motion.shoulder[:, -1], motion.elbow[:, -1], motion.wrist[:, -1])
     wrap = lambda a: np.abs((a + np.pi) % (2 * np.pi) - np.pi)  # noqa: E731
@@ -244,7 +254,7 @@ class _Chains:
         the null space; returns q (N, 7)."""
         joint_map = JointMap.subset(self.arm, _CHAIN_2, q)
         task = pose_residual(self.arm, joint_map, self.arm.flange_site, target_quaternion=matrix_to_quat(R_flange))
-        null = lambda z: np.eye(4)[0] * ELBOW_GAIN * (flexion[:, None] - z[:, :1])  # noqa: E731
+        null = lambda z: np.eye(4)[0] * NULL_GAIN * (flexion[:, None] - z[:, :1])  # noqa: E731
         out = q.copy()
         out[:, 3:] = solve_clik(task, q[:, 3:], settings, null_velocity=null, project=self._clip(_CHAIN_2)).q
         return out
@@ -292,7 +302,10 @@ def map_arm(arm: RobotModel, motion: HumanArmMotion, geometry: ArmGeometry
         motion: the retargeted human motion (:func:`human_motion`).
         geometry: the arm's :class:`ArmGeometry` (hand mounted on the flange).
 
-    ``reachable`` is False where the final wrist target lies beyond the arm's reach (upper arm + forearm).
+    ``reachable`` is False where the final wrist target lies beyond the arm's reach (upper arm + forearm). The
+    human-like joints of a reach that eqs. (2)-(4) leave with a joint at its limit are those of the final palm-pose
+    solve on all joints from the direct mapping's, moved in its null space toward the eqs.' posture (the direct
+    mapping's own where that leaves the palm farther from its target).
     """
     p_fp, R_fp = geometry.palm_in_flange
     limits = lambda q: np.clip(q, arm.joint_lower, arm.joint_upper)  # noqa: E731
@@ -305,10 +318,12 @@ def map_arm(arm: RobotModel, motion: HumanArmMotion, geometry: ArmGeometry
     reach = np.linalg.norm(wrist_target - geometry.shoulder, axis=1)
     reachable = reach <= geometry.upper_arm + geometry.forearm
 
+    def palm_task(k, rows=slice(None)):
+        return pose_residual(arm, all_joints, arm.flange_site, target_position=flange_p[rows, k],
+                             target_quaternion=matrix_to_quat(flange_R[rows, k]))
+
     def direct_solve(q, k, settings):
-        residual = pose_residual(arm, all_joints, arm.flange_site, target_position=flange_p[:, k],
-                                 target_quaternion=matrix_to_quat(flange_R[:, k]))
-        return solve_clik(residual, q, settings, project=limits).q
+        return solve_clik(palm_task(k), q, settings, project=limits).q
 
     # the robot starts from the posture corresponding to the human's at the first instant the robot can copy
     # (upper arm within joint 2's range); eqs. (2)-(4) need corresponding initial postures
@@ -334,4 +349,16 @@ def map_arm(arm: RobotModel, motion: HumanArmMotion, geometry: ArmGeometry
         q_new = chains.hand(q_new, motion.R_palm[:, k] @ R_i_h @ R_k_h, motion.elbow_flexion[:, k],
                             _FINAL_NULL if last else _TRACK)  # eq. (4)
         q = np.where(moving, q_new, q)
+    # (b') where the chains end at a joint limit, the palm pose on all joints, toward their posture in the null space
+    # (the direct mapping's joints where that lands the palm farther off: a palm target the limits keep out of
+    # reach pulls the null-space motion off it)
+    limited = np.flatnonzero(((q <= arm.joint_lower) | (q >= arm.joint_upper)).any(axis=1))
+    if limited.size:
+        human_like = q[limited]
+        solved = solve_clik(palm_task(SAMPLES - 1, limited), q_direct[limited], _FINAL_NULL,
+                            null_velocity=lambda z: NULL_GAIN * (human_like - z),
+                            bounds=(arm.joint_lower, arm.joint_upper)).q
+        off = [np.linalg.norm(_palm_pose(arm, z, geometry)[0] - target[0][limited], axis=1)
+               for z in (solved, q_direct[limited])]
+        q[limited] = np.where((off[0] > off[1])[:, None], q_direct[limited], solved)
     return (_measures(arm, q_direct, motion, target, geometry), _measures(arm, q, motion, target, geometry), reachable)
