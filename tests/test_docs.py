@@ -100,7 +100,13 @@ def test_the_status_pages_say_what_the_metrics_say(tmp_path):
     assert "| result | mujoco 4.1.0 | mujoco 4.0.1 |" in compared
     assert "| paper 1: held with / without correction | 1/2 / 0/2 | 2/2 / 0/2 |" in compared
     readme = readme_block(metrics)
-    assert "took 2.1 min" in readme and "1/2 grasps held" in readme and "30/40 generated grasps feasible" in readme
+    assert "took 2.1 min." in readme and "1/2 grasps held" in readme and "30/40 generated grasps feasible" in readme
+    seeded = json.loads(json.dumps(metrics))  # a second demonstration seed, run after the demo's own 30 s of steps
+    seeded["step_seconds"]["paper 1: seed 3"] = 30.0
+    seeded["paper1"]["seeds"] = [{"seed": 0, "success": [True, False], "success_without_correction": [False, False]},
+                                 {"seed": 3, "success": [True, True], "success_without_correction": [False, True],
+                                  "seconds": 30.0}]
+    assert "took 2.1 min (and 0.5 min more for demonstration seeds 3)." in readme_block(seeded)
     # the script writes the blocks, keeps the metrics, and --check then passes; a changed number makes it fail
     (tmp_path / "docs").mkdir()
     for name, (relative, _) in BLOCKS.items():

@@ -412,7 +412,8 @@ def _seed_outcome(seed: int, experiment: dict) -> dict:
 
 def _further_seeds(out: Path, s: Paper1Settings, log: Console) -> list[dict]:
     """The experiment's outcome of each of ``s.further_seeds`` (:func:`_seed_outcome`), each seed's pipeline run
-    into ``out/seeds/seed<N>`` (kept steps kept, as any run's); their steps are timed as one step per seed."""
+    into ``out/seeds/seed<N>`` (kept steps kept, as any run's); their steps are timed as one step per seed, whose
+    wall time [s] the outcome keeps as ``seconds``."""
     outcomes = []
     for seed in dict.fromkeys(n for n in s.further_seeds if n != s.seed):
         folder = out / "seeds" / f"seed{seed}"
@@ -421,7 +422,7 @@ def _further_seeds(out: Path, s: Paper1Settings, log: Console) -> list[dict]:
             log(f"seed {seed}: the pipeline with demonstration seed {seed} into {folder}")
             sub = Console(write=log, quiet=log.quiet)  # its lines go through, its steps are not this run's
             seed_metrics, _ = run_paper1(folder, folder / "figures", replace(s, seed=seed, further_seeds=()), sub)
-        outcomes.append(_seed_outcome(seed, seed_metrics["experiment"]))
+        outcomes.append({**_seed_outcome(seed, seed_metrics["experiment"]), "seconds": log.steps[-1][1]})
     return outcomes
 
 

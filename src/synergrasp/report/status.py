@@ -38,6 +38,12 @@ def _step_minutes(metrics: Mapping[str, Any]) -> float:
     return sum(metrics.get("step_seconds", {}).values()) / 60
 
 
+def _further_seeds(metrics: Mapping[str, Any]) -> tuple[list[int], float]:
+    """The run's further demonstration seeds (paper 1 run again for each, after the demo's own) and their minutes."""
+    further = [o for o in metrics.get("paper1", {}).get("seeds", ()) if "seconds" in o]
+    return [o["seed"] for o in further], sum(o["seconds"] for o in further) / 60
+
+
 def _provenance(metrics: Mapping[str, Any]) -> list[str]:
     env = metrics.get("environment")
     if not env:
@@ -223,8 +229,11 @@ def status_block(metrics: Mapping[str, Any]) -> str:
 
 def readme_block(metrics: Mapping[str, Any]) -> str:
     """The numbers block of ``README.md``: how long the demo took and its headline results."""
+    seeds, seed_minutes = _further_seeds(metrics)
     lines = [f"On the reference machine ({metrics['environment']['machine']['cores']} cores, the versions of "
-             f"`constraints.txt`) the whole demo took {_step_minutes(metrics):.1f} min."]
+             f"`constraints.txt`) the whole demo took {_step_minutes(metrics) - seed_minutes:.1f} min"
+             + (f" (and {seed_minutes:.1f} min more for demonstration seeds {', '.join(map(str, seeds))})."
+                if seeds else ".")]
     if "paper1" in metrics:
         grasps = metrics["paper1"]["experiment"]["grasps"]
         lines.append(f"Paper 1's experiment: {sum(g['success'] for g in grasps)}/{len(grasps)} grasps held with the "
