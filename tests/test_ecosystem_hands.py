@@ -60,5 +60,6 @@ def test_allegro_holds_more_when_the_object_is_released_at_the_grasp_than_after_
     held = {}
     for squeeze_held in (False, True):
         options = ValidationOptions(execution=ExecutionOptions(squeeze_held=squeeze_held))
-        held[squeeze_held] = int(validate_grasp_set(feasible, hand, sphere, options=options, workers=1)[1].success.sum())
+        _, result = validate_grasp_set(feasible, hand, sphere, options=options, workers=1)
+        held[squeeze_held] = int(result.success.sum())
     assert held[False] >= held[True] + 2

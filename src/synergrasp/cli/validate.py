@@ -21,8 +21,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Place the hand at each grasp (backed off along its approach, fingers opened), approach and close "
         "to the grasp while the object is held, release it, squeeze it with force-limited actuators (Barrett: "
         "TorqueSwitch) and let it settle in the hand (Barrett: joints then locked, its drives are not "
-        "back-drivable), then apply gravity along +-x, +-y, "
-        "+-z of the object frame for --test-time seconds each. A grasp succeeds when the object stays within --max-translation and "
+        "back-drivable), then apply gravity along +-x, +-y, +-z of the object frame for --test-time seconds each. A grasp succeeds when the object stays within --max-translation and "
         "--max-rotation of its pose relative to the hand. Writes the 'success' column into FILE (atomically) or "
         "into a copy (--out).",
     )

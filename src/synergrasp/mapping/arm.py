@@ -210,7 +210,8 @@ def _palm_pose(arm: RobotModel, q: np.ndarray, geometry: ArmGeometry) -> tuple[n
     """The mounted hand's palm position (N, 3) [m] and axes (N, 3, 3), base frame, at arm joints ``q`` (N, 7)."""
     flange = site_poses(arm, q, [arm.flange_site])
     flange_p, flange_R = flange.position[:, 0], flange.rotation[:, 0]
-    return flange_p + np.einsum("bij,j->bi", flange_R, geometry.palm_in_flange[0]), flange_R @ geometry.palm_in_flange[1]
+    p_fp, R_fp = geometry.palm_in_flange
+    return flange_p + np.einsum("bij,j->bi", flange_R, p_fp), flange_R @ R_fp
 
 
 def _measures(arm: RobotModel, q: np.ndarray, motion: HumanArmMotion, palm_target: tuple[np.ndarray, np.ndarray],

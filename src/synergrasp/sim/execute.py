@@ -10,7 +10,8 @@ One execution, from ``mj_resetData``:
    the fingertips keep the grasp's value throughout.
 2. **Approach.** The mocap target moves in a straight line to the grasp pose in ``approach_time``; the weld drags
    the base along. With ``hold_object`` (default) the object is held at its start pose, as by the support a real
-   object rests on, until the fingers rest at the grasp; without, it is free and the first link to touch it pushes it away.
+   object rests on, until the fingers rest at the grasp; without, it is free and the first link to touch it pushes
+   it away.
 3. **Close.** Each closing actuator's servo target moves at constant speed (over ``ramp_fraction`` of
    ``close_time``) from the pre-grasp to ``closing`` past the grasp's value in its closing direction (clipped), so
    a finger that meets the object stalls against it and the servo's force limit (the MJCF ``forcerange``) sets the
@@ -24,11 +25,12 @@ One execution, from ``mj_resetData``:
    joint equality. A finger is *blocked* when its proximal link is in contact, its proximal servo is saturated
    (|force| >= ``switch_effort`` x its limit) and its proximal joint is slower than ``switch_speed``, over
    ``switch_checks`` consecutive checks (``check_interval`` apart). A finger stopped by its distal link alone (a
-   fingertip contact) stays coupled, as the BH8's does: the breakaway needs the proximal link blocked, and a
-   distal link that curled on past a fingertip contact would lever the object out of the hand. Then its coupling is deactivated (``data.eq_active``), the proximal servo keeps
-   pushing toward its target (the real clutch holds the proximal link where it stopped, loaded), and the motor
-   added on the distal joint applies the proximal motor's torque limit, so the distal link alone keeps closing until
-   it meets the object or its joint limit. That models the BH8 breakaway: the proximal link stops, the distal closes.
+   fingertip contact) stays coupled, as the BH8's does: the breakaway needs the proximal link blocked, and a distal
+   link that curled on past a fingertip contact would lever the object out of the hand. Then its coupling is
+   deactivated (``data.eq_active``), the proximal servo keeps pushing toward its target (the real clutch holds the
+   proximal link where it stopped, loaded), and the motor added on the distal joint applies the proximal motor's
+   torque limit, so the distal link alone keeps closing until it meets the object or its joint limit. That models the
+   BH8 breakaway: the proximal link stops, the distal closes.
 5. **Settle** for ``settle_time`` with the targets held and the object free. Then, with ``lock`` (default for the
    Barrett's worm-gear drives), every hand joint is held where it is: a load on the object no longer back-drives
    the force-limited servos.
@@ -169,9 +171,10 @@ def execute_grasp(
         _run(scene, data, duration, options.check_interval, clutch)
 
     if close and held and not options.squeeze_held:
-        close_to(opened, hand.clip_actuated(actuated), options.close_time)  # held: the fingers come to rest at the grasp
+        grasp = hand.clip_actuated(actuated)
+        close_to(opened, grasp, options.close_time)  # held: the fingers come to rest on it at the grasp
         data.eq_active[scene.hold] = 0
-        close_to(hand.clip_actuated(actuated), target, options.squeeze_time)  # free: the squeeze moves it where the fingers balance
+        close_to(grasp, target, options.squeeze_time)  # free: the squeeze moves it to where the fingers balance
     elif close:
         close_to(opened, target, options.close_time)
     if held:

@@ -57,7 +57,8 @@ class ExecutionOptions:
         squeeze_time: with ``hold_object`` (and not ``squeeze_held``), duration of the squeeze after the object is
             released [s]: the servo targets move from the grasp to ``closing`` past it.
         ramp_fraction: the servo targets move linearly from the pre-grasp to the closing targets over this
-            fraction of ``close_time`` (a speed-limited closing: fingers meet the object slowly), then hold.
+            fraction of ``close_time`` (and of ``squeeze_time``; a speed-limited closing: fingers meet the object
+            slowly), then hold.
         settle_time: duration with the final targets held, after closing [s].
         check_interval: time between TorqueSwitch checks [s].
         switch_effort: fraction of the torque limit at which a proximal servo counts as saturated.

@@ -340,8 +340,8 @@ def validate_grasp_set(grasps: GraspSet, hand: RobotModel, obj: GraspObject, *,
 
     The physics settings are recorded in the set's attrs (``sim_friction``, ``sim_density`` or ``sim_mass``,
     ``sim_condim``, ``sim_gravity``, ``sim_test_time``, ``sim_max_translation``, ``sim_max_rotation``,
-    ``sim_max_start_penetration``, ``sim_noslip_iterations``, ``sim_hold_object``, ``sim_squeeze_held``, ``sim_retreat``,
-    ``sim_opening``, ``sim_lock``).
+    ``sim_max_start_penetration``, ``sim_noslip_iterations``, ``sim_hold_object``, ``sim_squeeze_held``,
+    ``sim_retreat``, ``sim_opening``, ``sim_lock``).
     """
     return validate_grasp_sets([grasps], hand, obj, options=options, workers=workers, progress=progress)[0]
 
