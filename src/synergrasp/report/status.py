@@ -44,6 +44,11 @@ def _further_seeds(metrics: Mapping[str, Any]) -> tuple[list[int], float]:
     return [o["seed"] for o in further], sum(o["seconds"] for o in further) / 60
 
 
+def _demo_minutes(metrics: Mapping[str, Any]) -> float:
+    """The demo's own steps' minutes, without its further demonstration seeds."""
+    return _step_minutes(metrics) - _further_seeds(metrics)[1]
+
+
 def _provenance(metrics: Mapping[str, Any]) -> list[str]:
     env = metrics.get("environment")
     if not env:
@@ -92,7 +97,7 @@ def _headline(metrics: Mapping[str, Any]) -> dict[str, str]:
         found["paper 2: held, refined synthesized / GMR"] = (f"{_percent(rates['synthesized'])} / "
                                                               f"{_percent(rates['gmr_synthesized'])}")
     if metrics.get("step_seconds"):
-        found["demo wall time"] = format_duration(60 * _step_minutes(metrics))
+        found["demo wall time (without further seeds)"] = format_duration(60 * _demo_minutes(metrics))
     return found
 
 
@@ -231,7 +236,7 @@ def readme_block(metrics: Mapping[str, Any]) -> str:
     """The numbers block of ``README.md``: how long the demo took and its headline results."""
     seeds, seed_minutes = _further_seeds(metrics)
     lines = [f"On the reference machine ({metrics['environment']['machine']['cores']} cores, the versions of "
-             f"`constraints.txt`) the whole demo took {_step_minutes(metrics) - seed_minutes:.1f} min"
+             f"`constraints.txt`) the whole demo took {_demo_minutes(metrics):.1f} min"
              + (f" (and {seed_minutes:.1f} min more for demonstration seeds {', '.join(map(str, seeds))})."
                 if seeds else ".")]
     if "paper1" in metrics:
