@@ -16,8 +16,9 @@ Physics defaults (:mod:`synergrasp.sim.options`, used by :mod:`synergrasp.sim.sc
 object density ``DEFAULT_DENSITY``, Coulomb friction ``DEFAULT_FRICTION`` (the one the exact checks assume) in every
 hand-object contact, condim ``DEFAULT_CONDIM`` (torsional friction), the object's
 contacts as stiff as the time step allows, MuJoCo's no-slip solver on (soft contacts otherwise creep), no floor, hand
-bodies gravity-compensated; the object is held at its start pose while the hand approaches and closes, then
-released to settle in the hand; the Barrett's joints are then locked (worm-gear drives are not back-drivable).
+bodies gravity-compensated; the object is held at its start pose while the hand approaches and closes to the grasp,
+then released, squeezed and let settle in the hand; the Barrett's joints are then locked (worm-gear drives are not
+back-drivable).
 
 One compiled model per process; ``mj_resetData`` between grasps; ``workers`` > 1 splits the grasps over processes.
 """
