@@ -17,7 +17,8 @@ contact itself, as the generator does (:mod:`synergrasp.generate.closing`):
    start inside the object are executed in MuJoCo (:class:`synergrasp.sim.validate.GraspTester`: force-limited
    closing from the candidate's posture; with ``table``, the object stands free on a table, which stops fingers
    closing below it, and the test is a 10 cm lift, as in paper 1's experiment; else the object is held while the
-   hand closes and the test is the 6-direction gravity test), up to the first that holds.
+   hand closes to the grasp, then squeezed free, and the test is the 6-direction gravity test), up to the first that
+   holds.
 4. The kept grasp is that one, with the hand posture MuJoCo closed it to; when none holds, the candidate of largest
    Ferrari-Canny epsilon with its geometric closing (``held`` False).
 5. Over a batch with groups (:func:`place_grasps`, e.g. family and grasp type), grasps that held with another
