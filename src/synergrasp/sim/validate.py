@@ -305,8 +305,9 @@ def validate_grasps(
     merged = {
         name: np.concatenate([part[name] for part in parts]) if parts else np.zeros((0, *shape), dtype=dtype)
         for name, shape, dtype in (
-            ("held", (1 if options.test == "lift" else len(GRAVITY_DIRECTIONS),), bool), ("translation_error", (), float),
-            ("rotation_error", (), float), ("start_penetration", (), float), ("joints", (hand.nj,), float), ("switched", (nswitch,), bool),
+            ("held", (1 if options.test == "lift" else len(GRAVITY_DIRECTIONS),), bool),
+            ("translation_error", (), float), ("rotation_error", (), float), ("start_penetration", (), float),
+            ("joints", (hand.nj,), float), ("switched", (nswitch,), bool),
             ("object_position", (3,), float), ("object_rotation", (3, 3), float),
         )
     }
