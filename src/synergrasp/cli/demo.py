@@ -21,7 +21,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0], metavar="N",
                         help="paper 1's demonstration seeds (default 0): the pipeline runs once per seed, the first "
                         "into DIR, the others into DIR/seeds/seed<N>, and the report shows the experiment per seed "
-                        "and the spread (about 1.5 min a seed on 2 cores)")
+                        "and the spread (1.5-2 min a seed on 2 cores)")
     parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     parser.add_argument("--quiet", action="store_true", help="print nothing but errors")
     parser.set_defaults(handler=run)

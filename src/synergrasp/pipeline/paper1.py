@@ -34,6 +34,7 @@ from synergrasp.pipeline.ledger import Ledger, step_key
 from synergrasp.progress import Console
 from synergrasp.report.html import Section, Table
 from synergrasp.report.paper1_figures import mapping_error_figure, network_mse_figure
+from synergrasp.report.status import count_spread
 from synergrasp.robots import load_robot
 
 PAPER = {
@@ -433,12 +434,10 @@ def _seed_table(outcomes: list[dict]) -> Table:
 
     rows = [[o["seed"], held(o, "success"), held(o, "success_without_correction"),
              " ".join("+" if ok else "-" for ok in o["success"])] for o in outcomes]
-    spread = [f"mean {np.mean(counts):.1f}, {min(counts)}-{max(counts)}"
-              for counts in ([sum(o[key]) for o in outcomes] for key in ("success", "success_without_correction"))]
+    spread = [count_spread([sum(o[key]) for o in outcomes]) for key in ("success", "success_without_correction")]
     rows.append(["spread", *spread, ""])
     return Table(["demonstration seed", "held with correction", "held without correction",
                   "each grasp (with correction, in the table's order)"], rows,
                  f"The experiment over {len(outcomes)} demonstration seeds: each seed's demonstrations, mapping, "
                  "networks and reaches made anew (the first row is the run above); the spread is the mean and the "
                  "range of the held counts.")
-

@@ -199,6 +199,11 @@ def _paper1(p: Mapping[str, Any]) -> list[str]:
     ]
 
 
+def count_spread(counts: Sequence[int]) -> str:
+    """The spread of held counts over demonstration seeds: ``mean M, LOW-HIGH``."""
+    return f"mean {sum(counts) / len(counts):.1f}, {min(counts)}-{max(counts)}"
+
+
 def _seed_lines(outcomes: Sequence[Mapping[str, Any]]) -> list[str]:
     """The experiment over the run's demonstration seeds (none: no line)."""
     if not outcomes:
@@ -206,8 +211,7 @@ def _seed_lines(outcomes: Sequence[Mapping[str, Any]]) -> list[str]:
     parts = []
     for key, name in (("success", "with the control"), ("success_without_correction", "without")):
         counts = [sum(o[key]) for o in outcomes]
-        parts.append(f"{name} {', '.join(map(str, counts))} (mean {sum(counts) / len(counts):.1f}, "
-                     f"{min(counts)}-{max(counts)})")
+        parts.append(f"{name} {', '.join(map(str, counts))} ({count_spread(counts)})")
     seeds = ", ".join(str(o["seed"]) for o in outcomes)
     return [f"- Over demonstration seeds {seeds}, each run anew: held of {len(outcomes[0]['success'])} "
             f"{parts[0]}; {parts[1]}."]
