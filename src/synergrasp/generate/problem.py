@@ -284,8 +284,8 @@ def _pose_jacobian(R: np.ndarray, p_root: np.ndarray, J_root: np.ndarray, transl
     out = np.zeros((B, K, 3, POSE_DOF + J_root.shape[-1]))
     if translate:
         out[..., :3] = np.eye(3)
-    out[..., 3:6] = -np.einsum("bij,bkjl->bkil", R, skew(p_root))
-    out[..., 6:] = np.einsum("bij,bkja->bkia", R, J_root)
+    out[..., 3:6] = -(R[:, None] @ skew(p_root))
+    out[..., 6:] = R[:, None] @ J_root
     return out
 
 
@@ -301,11 +301,11 @@ def geom_poses_from_bodies(
     the root frame and the root pose ``position`` (B, 3) [m], ``rotation`` (B, 3, 3) in the object frame."""
     bodies = problem.geom_bodies
     Rb = body_rotation[:, bodies]
-    p_root = body_position[:, bodies] + np.einsum("bgij,gj->bgi", Rb, problem.geom_local_position)
-    R_root = np.einsum("bgij,gjk->bgik", Rb, problem.geom_local_rotation)
+    p_root = body_position[:, bodies] + (Rb @ problem.geom_local_position[:, :, None])[..., 0]
+    R_root = Rb @ problem.geom_local_rotation
     return (
-        position[:, None, :] + np.einsum("bij,bgj->bgi", rotation, p_root),
-        np.einsum("bij,bgjk->bgik", rotation, R_root),
+        position[:, None, :] + p_root @ np.swapaxes(rotation, 1, 2),
+        rotation[:, None] @ R_root,
     )
 
 
@@ -333,7 +333,7 @@ def project_witness(
     obj = problem.obj
     columns = np.arange(len(problem.geoms)) if columns is None else np.asarray(columns)
     probes = problem.geom_probes[columns]  # (G, P, 3)
-    probe_sd = obj.signed_distance(geom_p[:, :, None, :] + np.einsum("bgij,gpj->bgpi", geom_R, probes))
+    probe_sd = obj.signed_distance(geom_p[:, :, None, :] + probes[None] @ np.swapaxes(geom_R, -1, -2))
     best = np.argmin(probe_sd, axis=2)  # (B, G)
     x = geom_p + np.einsum("bgij,bgj->bgi", geom_R, witness)
     sd = obj.signed_distance(x)
@@ -377,8 +377,8 @@ def initial_witness(problem: GraspProblem, position: np.ndarray, rotation: np.nd
     """(B, G, 3) [m] each geom's surface sample of smallest signed distance, in the geom frame."""
     frames = _frames(problem.hand, actuated)
     samples = hand_surface_points(problem.hand, _SEED_SPACING)
-    body_position = position[:, None, :] + np.einsum("bij,bnj->bni", rotation, frames.body_position)
-    body_rotation = np.einsum("bij,bnjk->bnik", rotation, frames.body_rotation)
+    body_position = position[:, None, :] + frames.body_position @ np.swapaxes(rotation, 1, 2)
+    body_rotation = rotation[:, None] @ frames.body_rotation
     sd = problem.obj.signed_distance(points_in_object_frame(body_position, body_rotation, samples.body, samples.local))
     witness = np.empty((len(position), len(problem.geoms), 3))
     for g, geom in enumerate(problem.geoms):

@@ -64,8 +64,8 @@ def _step(lin: Linearization, active: np.ndarray, lam: np.ndarray, motion_scale:
     """(k, n) damped Gauss-Newton steps of the ``active`` trials, shortened so that no hand point moves more than
     ``MAX_MOTION`` (the witness points follow the geometry continuously and no link jumps through a thin part)."""
     J = lin.jacobian[active]
-    A = np.einsum("bmi,bmj->bij", J, J)
-    g = np.einsum("bmi,bm->bi", J, lin.residual[active])
+    A = np.swapaxes(J, 1, 2) @ J
+    g = (lin.residual[active][:, None, :] @ J)[:, 0]
     diagonal = np.einsum("bii->bi", A)
     damping = lam[active, None] * (diagonal + DAMPING_FLOOR)
     A[:, np.arange(A.shape[1]), np.arange(A.shape[1])] += damping

@@ -527,8 +527,8 @@ def _grasp_clearance(hand: RobotModel, obj: SignedDistanceObject, h: np.ndarray,
                      tolerances: Tolerances) -> GeomClearance:
     """:func:`geom_clearance` of checked grasps ``T_object_root`` = (``h``, ``R``) with joints ``q``."""
     poses = body_poses(hand, q)
-    body_position = h[:, None, :] + np.einsum("bij,bnj->bni", R, poses.position)
-    body_rotation = np.einsum("bij,bnjk->bnik", R, poses.rotation)
+    body_position = h[:, None, :] + poses.position @ np.swapaxes(R, 1, 2)
+    body_rotation = R[:, None] @ poses.rotation
     return geom_clearance(hand, obj, body_position, body_rotation, tolerances)
 
 

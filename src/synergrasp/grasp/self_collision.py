@@ -139,27 +139,32 @@ def self_contacts(hand: RobotModel, joints: np.ndarray) -> SelfContacts:
         return SelfContacts(distance, point, normal)
     w = _workspace(hand)
     m, d = w.model, w.data
+    found: list[tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
     for b in range(batch):
         d.qpos[w.qpos] = joints[b]
         mujoco.mj_kinematics(m, d)
         mujoco.mj_collision(m, d)
         n = d.ncon
-        if not n:
-            continue
-        geoms = d.contact.geom[:n]
+        if n:
+            c = d.contact
+            found.append((b, c.geom[:n].copy(), c.dist[:n].copy(), c.pos[:n].copy(), c.frame[:n, :3].copy()))
+    if found:
+        config = np.concatenate([np.full(len(f[1]), f[0]) for f in found])
+        geoms, dist, pos, frame = (np.concatenate([f[k] for f in found]) for k in range(1, 5))
         body1, body2 = m.geom_bodyid[geoms[:, 0]], m.geom_bodyid[geoms[:, 1]]
         rows = w.row[body1, body2]
         keep = np.flatnonzero(rows >= 0)
-        if not keep.size:
-            continue
-        dist = d.contact.dist[:n][keep]
-        order = keep[np.argsort(dist)[::-1]]  # deepest last: it wins the assignment below
-        rows_k = rows[order]
-        distance[b, rows_k] = d.contact.dist[:n][order]
-        point[b, rows_k] = d.contact.pos[:n][order]
+        # the deepest contact of each (configuration, pair): first after sorting by configuration, pair, distance
+        keep = keep[np.lexsort((dist[keep], rows[keep], config[keep]))]
+        first = np.ones(len(keep), dtype=bool)
+        first[1:] = (config[keep][1:] != config[keep][:-1]) | (rows[keep][1:] != rows[keep][:-1])
+        keep = keep[first]
+        b_k, rows_k = config[keep], rows[keep]
+        distance[b_k, rows_k] = dist[keep]
+        point[b_k, rows_k] = pos[keep]
         # MuJoCo's normal points from geom 1 to geom 2; a pair's normal from its first body to its second
-        flip = np.where(body1[order] == pairs.mj_bodies[rows_k, 0], 1.0, -1.0)
-        normal[b, rows_k] = flip[:, None] * d.contact.frame[:n][order, :3]
+        flip = np.where(body1[keep] == pairs.mj_bodies[rows_k, 0], 1.0, -1.0)
+        normal[b_k, rows_k] = flip[:, None] * frame[keep]
     point = (point - w.root_position) @ w.root_rotation
     normal = normal @ w.root_rotation
     return SelfContacts(distance, point, normal)
