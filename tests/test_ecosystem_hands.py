@@ -31,7 +31,7 @@ def allegro_grasps():
 
 
 def test_allegro_as_shipped_generates_feasible_grasps_clear_of_itself(allegro_grasps):
-    """Issue 13, item 6: >= 60 % of trials feasible (measured 90 % over 40 trials, docs/benchmarks.md); no
+    """Issue 13, item 6: >= 60 % of trials feasible (measured 100 % over 40 trials, docs/benchmarks.md); no
     feasible grasp has the hand in itself (the thumb through the palm, as 28 of 40 did before self-collision)."""
     hand, _, grasps = allegro_grasps
     assert grasps.feasible.mean() >= 0.6
@@ -40,21 +40,21 @@ def test_allegro_as_shipped_generates_feasible_grasps_clear_of_itself(allegro_gr
 
 
 def test_allegro_as_shipped_holds_most_feasible_grasps_closed_from_the_grasp(allegro_grasps):
-    """Closed from its own posture with the object free (validate --at-grasp --no-hold), at least 30 % of the
-    feasible grasps hold: 6 of these 16 did, 58-70 % per object over 30-36 grasps in docs/benchmarks.md (the issue's
-    target of 75 % is not met); before hand self-collision was modelled, 3 of 28 self-penetrating grasps held."""
+    """Closed from its own posture with the object free (validate --at-grasp --no-hold), at least 60 % of the
+    feasible grasps hold: 13 of these 16 did (6 before the thumb started opposed), 65-82 % per object over 37-40
+    grasps in docs/benchmarks.md; before hand self-collision was modelled, 3 of 28 self-penetrating grasps held."""
     hand, sphere, grasps = allegro_grasps
     feasible = grasps.select(np.flatnonzero(grasps.feasible))
     options = ValidationOptions(execution=ExecutionOptions(retreat=0.0, opening=0.0, hold_object=False))
     _, result = validate_grasp_set(feasible, hand, sphere, options=options, workers=1)
-    assert result.success.mean() >= 0.3
+    assert result.success.mean() >= 0.6
 
 
 def test_allegro_holds_more_when_the_object_is_released_at_the_grasp_than_after_a_held_squeeze(allegro_grasps):
     """The default protocol lets the held object go once the fingers rest at the grasp and squeezes it free; the
     earlier one (``squeeze_held``) loaded the held object with the servos' whole squeeze, then let it go at once,
-    and the release threw it out of the hand. Measured 5 against 2 of these 16 feasible grasps, 65 against 28 of
-    96 over the three objects of docs/benchmarks.md."""
+    and the release threw it out of the hand. Measured 9 against 6 of these 16 feasible grasps, 91 against 34 of
+    116 over the three objects of docs/benchmarks.md."""
     hand, sphere, grasps = allegro_grasps
     feasible = grasps.select(np.flatnonzero(grasps.feasible))
     held = {}
@@ -63,3 +63,70 @@ def test_allegro_holds_more_when_the_object_is_released_at_the_grasp_than_after_
         _, result = validate_grasp_set(feasible, hand, sphere, options=options, workers=1)
         held[squeeze_held] = int(result.success.sum())
     assert held[False] >= held[True] + 2
+
+
+def _thumb_nearest_approach(hand, coordinate: int, value: float) -> float:
+    """[m] how near the thumb's fingertip comes to the grasp centre while the hand closes along its closing
+    directions with ``coordinate`` at ``value``, by MuJoCo's own kinematics (mj_kinematics), not ours."""
+    import mujoco
+
+    from synergrasp.robots.hand_closing import actuated_bounds, closing_directions, grasp_centre, open_hand
+
+    m = hand.mj_model
+    data = mujoco.MjData(m)
+    direction, (lower, upper), base = closing_directions(hand), actuated_bounds(hand), open_hand(hand)
+    limit = np.where(direction > 0, upper, lower)
+    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, hand.fingertip_sites[-1])
+    root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, hand.root_body)
+    address = [int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)]) for j in hand.joint_names]
+    nearest = np.inf
+    for fraction in np.linspace(0.0, 1.0, 21):
+        actuated = np.where(direction != 0, base + fraction * (limit - base), base)
+        actuated[coordinate] = value
+        data.qpos[:] = m.qpos0
+        data.qpos[address] = hand.joints_from_actuated(actuated)
+        mujoco.mj_kinematics(m, data)
+        R = data.xmat[root].reshape(3, 3)  # the site in the root frame, where the grasp centre is
+        tip = R.T @ (data.site_xpos[site] - data.xpos[root])
+        nearest = min(nearest, float(np.linalg.norm(tip - grasp_centre(hand))))
+    return nearest
+
+
+@pytest.mark.parametrize(("hand_file", "coordinate"), [(ALLEGRO, "thj1"),
+                                                       (HANDS / "shadow_hand" / "right_hand.xml", "rh_THJ5")])
+def test_the_thumb_opposition_of_a_hand_as_shipped_is_inferred_and_opposes(hand_file, coordinate):
+    """Issue 13, item 1: with no sidecar, the held coordinate that turns the thumb (the fingertip farthest from the
+    others) toward the fingers is found, and at its opposed value the closing thumb passes nearer the grasp centre
+    than at any other value of its range or at the spread values the trials started it at before (measured through
+    MuJoCo's kinematics: Shadow 14.8 mm at +0.37 rad against 39-96 mm, Allegro 11.6 mm at +0.59 against 16-60)."""
+    from synergrasp.generate.trials import SPREAD_VALUES
+    from synergrasp.robots.hand_closing import actuated_bounds, opposition
+
+    hand = load_robot(str(hand_file))
+    opposed = opposition(hand)
+    assert opposed is not None and opposed.inferred and opposed.fingertips == 1
+    assert hand.actuated_names[opposed.coordinate] == coordinate
+    assert "th" in hand.fingertip_sites[-1]  # the thumb is these hands' last fingertip
+    at_opposed = _thumb_nearest_approach(hand, opposed.coordinate, opposed.value)
+    np.testing.assert_allclose(at_opposed, opposed.distance, atol=1e-9)
+    lower, upper = actuated_bounds(hand)
+    others = np.clip(np.concatenate([np.linspace(lower[opposed.coordinate], upper[opposed.coordinate], 9),
+                                     SPREAD_VALUES, -np.asarray(SPREAD_VALUES)]),
+                     lower[opposed.coordinate], upper[opposed.coordinate])
+    assert all(at_opposed <= _thumb_nearest_approach(hand, opposed.coordinate, v) + 1e-12 for v in others)
+    assert at_opposed < 0.02
+
+
+def test_trials_start_the_shadow_thumb_opposed_and_cycle_its_finger_spreads():
+    from synergrasp.generate.closing import hand_fingers
+    from synergrasp.generate.trials import make_trials
+    from synergrasp.robots.hand_closing import opposition
+
+    hand = load_robot(str(HANDS / "shadow_hand" / "right_hand.xml"))
+    trials = make_trials(hand, get_object("sphere:diameter=0.07"), positions=1, orientations=8)
+    opposed = opposition(hand)
+    np.testing.assert_array_equal(trials.actuated[:, opposed.coordinate], opposed.value)
+    spread = [k for k in hand_fingers(hand).spread if k != opposed.coordinate]
+    index = hand.actuated_names.index("rh_FFJ4")
+    assert index in spread
+    assert len(np.unique(trials.actuated[:, index])) > 1  # the finger spreads still vary over the trials

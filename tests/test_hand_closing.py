@@ -47,3 +47,21 @@ def test_closing_direction_sidecar_errors(tmp_path, text, error, message):
     (tmp_path / "reversed.toml").write_text(text)
     with pytest.raises(error, match=message):
         load_robot(path)
+
+
+def test_the_opposition_of_the_builtin_hands():
+    """The Barrett has none to infer (its one held coordinate, the spread, turns two fingers); the SVH's is its
+    sidecar's, which also spreads the ring and little finger, so the trials keep cycling it as a spread."""
+    from synergrasp.generate.trials import SPREAD_VALUES, make_trials
+    from synergrasp.objects import get_object
+    from synergrasp.robots.hand_closing import actuated_bounds, opposition
+
+    assert opposition(load_robot("barrett")) is None
+    svh = load_robot("schunk_svh")
+    opposed = opposition(svh)
+    assert opposed is not None and not opposed.inferred and opposed.fingertips > 1
+    assert svh.actuated_names[opposed.coordinate] == "thumb_opposition"
+    lower, upper = actuated_bounds(svh)
+    trials = make_trials(svh, get_object("sphere:diameter=0.07"), positions=1, orientations=8)
+    k = opposed.coordinate
+    np.testing.assert_allclose(trials.actuated[:, k], np.tile(np.clip(SPREAD_VALUES, lower[k], upper[k]), 2))

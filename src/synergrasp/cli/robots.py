@@ -45,7 +45,7 @@ def robot_description(name: str) -> dict:
     import numpy as np
 
     from synergrasp.robots import load_robot, site_poses
-    from synergrasp.robots.hand_closing import closing_directions, open_hand
+    from synergrasp.robots.hand_closing import closing_directions, open_hand, opposition
 
     model = load_robot(name)
     joints = [{"name": n, "lower": float(lo), "upper": float(hi)}
@@ -75,6 +75,10 @@ def robot_description(name: str) -> dict:
                                "approach_axis": (palm.rotation[0] @ model.approach_axis).tolist()}
     else:
         description["palm"] = None
+    opposed = opposition(model)
+    description["opposition"] = None if opposed is None else {
+        "coordinate": model.actuated_names[opposed.coordinate], "opposed_value": opposed.value,
+        "distance_m": opposed.distance, "fingertips": opposed.fingertips, "inferred": opposed.inferred}
     return {**description, "fingertip_sites": list(model.fingertip_sites), "contact_sites": list(model.contact_sites),
             "backdrivable": model.backdrivable, "clutch_couplings": list(model.clutch_couplings),
             "digit_bases": list(model.digit_bases), "opposition_actuator": model.opposition_actuator,
@@ -111,9 +115,15 @@ def _print_description(d: dict) -> None:
         approach = ", ".join(f"{v:.3f}" for v in palm["approach_axis"])
         print(f"palm: site {palm['site']} at ({position}) m, approach axis ({approach}), root body frame, open hand")
     print(f"fingertips: {', '.join(d['fingertip_sites']) or 'none'}; contact sites: {len(d['contact_sites'])}")
+    opposed = d["opposition"]
+    if opposed is None:
+        print("opposition: none (no held coordinate moves the thumb alone)")
+    else:
+        print(f"opposition: {opposed['coordinate']} ({'inferred' if opposed['inferred'] else 'sidecar'}), opposed at "
+              f"{opposed['opposed_value']:+.3f}: the closing thumb passes {opposed['distance_m'] * 1e3:.1f} mm from "
+              "the grasp centre")
     print(f"backdrivable: {d['backdrivable']}; clutches: {', '.join(d['clutch_couplings']) or 'none'}; "
-          f"opposition actuator: {d['opposition_actuator'] or 'none'}; digit bases: "
-          f"{', '.join(d['digit_bases']) or 'none'}")
+          f"digit bases: {', '.join(d['digit_bases']) or 'none'}")
 
 
 def run_robots(args: argparse.Namespace) -> int:

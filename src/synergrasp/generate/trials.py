@@ -1,7 +1,9 @@
 """Start configurations of the grasp-generation trials: start positions x an Euler-angle grid of orientations.
 
 Each trial starts with the hand open (every closing coordinate at 0, clipped into its limits; the spread coordinates,
-those :func:`~synergrasp.robots.hand_closing.closing_directions` holds (0), at one of ``SPREAD_VALUES`` in turn) and
+those :func:`~synergrasp.robots.hand_closing.closing_directions` holds (0), at one of ``SPREAD_VALUES`` in turn, but a
+coordinate that moves the thumb alone into opposition at its opposed value,
+:func:`~synergrasp.robots.hand_closing.opposition`) and
 its palm's approach axis pointing at one *aim point* of the object, from one *approach direction*, rolled about
 that direction by one *roll* angle, and backed off along the approach direction so far that no part of the hand can be within
 ``CLEARANCE`` of the object (its distance from the aim point exceeds the object's and the hand's reach);
@@ -31,7 +33,7 @@ import numpy as np
 from synergrasp._validation import check_int
 from synergrasp.grasp.contacts import SignedDistanceObject, hand_surface_points
 from synergrasp.grasp.self_collision import self_collision_pairs, self_penetration
-from synergrasp.robots.hand_closing import actuated_bounds, closing_directions, open_hand
+from synergrasp.robots.hand_closing import actuated_bounds, closing_directions, open_hand, opposition
 from synergrasp.robots.kinematics import body_poses, site_poses
 from synergrasp.robots.model import RobotModel
 from synergrasp.spatial import axis_angle_matrix
@@ -137,14 +139,23 @@ def _random_rotations(rng: np.random.Generator, count: int, max_angle: float) ->
 def _spread_starts(hand: RobotModel, lower: np.ndarray, upper: np.ndarray, spread: np.ndarray) -> np.ndarray:
     """(len(SPREAD_VALUES), nspread) [rad] the spread coordinates' start values: each of ``SPREAD_VALUES`` clipped
     into the coordinates' bounds, or its negative, or 0 (clipped), whichever first keeps the open hand out of
-    itself (fingers that swing across each other; :func:`~synergrasp.grasp.self_collision.self_penetration`)."""
+    itself (fingers that swing across each other; :func:`~synergrasp.grasp.self_collision.self_penetration`); the
+    opposition coordinate (:func:`~synergrasp.robots.hand_closing.opposition`) at its opposed value in every one,
+    if it moves the thumb alone."""
     values = np.asarray(SPREAD_VALUES)[:, None]
     starts = np.clip(np.broadcast_to(values, (len(values), len(spread))), lower[spread], upper[spread])
+    opposed = opposition(hand)
+    # one that moves other fingers too (the SVH's) is a spread, which gives the trials their variety
+    thumb = np.zeros(len(spread), dtype=bool) if opposed is None or opposed.fingertips > 1 \
+        else spread == opposed.coordinate
+    if thumb.any():
+        starts[:, thumb] = opposed.value
     if not len(self_collision_pairs(hand)) or not len(spread):
         return starts
     open_actuated = open_hand(hand)
     candidates = np.stack([starts, np.clip(-np.broadcast_to(values, starts.shape), lower[spread], upper[spread]),
                            np.broadcast_to(open_actuated[spread], starts.shape)], axis=1)  # (values, 3, nspread)
+    candidates[:, :, thumb] = starts[:, None, thumb]
     actuated = np.broadcast_to(open_actuated, (*candidates.shape[:2], hand.na)).copy()
     actuated[..., spread] = candidates
     clear = self_penetration(hand, hand.joints_from_actuated(actuated.reshape(-1, hand.na))).reshape(

@@ -44,7 +44,7 @@ from synergrasp.objects import GraspObject, parse_spec
 from synergrasp.parallel import run_tasks
 from synergrasp.progress import ProgressCallback
 from synergrasp.robots import RobotModel, load_robot, site_poses
-from synergrasp.robots.hand_closing import open_hand
+from synergrasp.robots.hand_closing import open_hand, opposition
 from synergrasp.sim.options import ValidationOptions
 from synergrasp.sim.validate import GraspTester
 
@@ -114,7 +114,8 @@ def _candidates(hand: RobotModel, obj: GraspObject, cached: GridSignedDistance, 
     """Steps 1 and 2 of the module docstring, batched over the candidates."""
     problem = GraspProblem(hand, cached)
     posture = [hand.actuator_coordinate(a) for a in hand.posture_actuators]
-    thumb = None if hand.opposition_actuator is None else hand.actuator_coordinate(hand.opposition_actuator)
+    opposed = opposition(hand)
+    thumb = None if opposed is None else opposed.coordinate
     start = open_hand(hand).copy()
     start[posture] = actuated[posture]
     mapped = float(actuated[thumb]) if thumb is not None else 0.0

@@ -1,14 +1,16 @@
 """How a hand opens and closes, from its model: the open hand, the bounds of its actuated coordinates, and the way
-each coordinate closes.
+each coordinate closes, and which held coordinate turns the thumb into opposition.
 
 :func:`closing_directions` is what generation, refinement, placement and the physics execution close with: the
 sidecar's ``closing_directions`` where it names an actuator, 0 (held) for its ``posture_actuators``, else the
-geometric guess (:func:`geometric_closing_direction`: the way that brings the fingertips toward a point in front of
-the palm; 0 for a coordinate that hardly moves them, such as a spread).
+geometric guess (:func:`geometric_closing_direction`: the way that brings the fingertips toward the grasp centre, a
+point in front of the palm; 0 for a coordinate that hardly moves them, such as a spread). :func:`opposition` is the
+coordinate the generation starts at its opposed value and the placement tries values of.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
@@ -57,6 +59,15 @@ def actuated_bounds(hand: RobotModel) -> tuple[np.ndarray, np.ndarray]:
     return lower, upper
 
 
+def grasp_centre(hand: RobotModel) -> np.ndarray:
+    """(3,) [m] the grasp centre in the root frame: :data:`GRASP_DEPTH` in front of the palm site along the approach
+    axis, at the open hand (the root origin's, without a palm site)."""
+    if hand.palm_site is None:
+        return GRASP_DEPTH * np.asarray(hand.approach_axis, dtype=np.float64)
+    palm = site_poses(hand, hand.joints_from_actuated(open_hand(hand)), [hand.palm_site])
+    return palm.position[0] + GRASP_DEPTH * (palm.rotation[0] @ hand.approach_axis)
+
+
 def geometric_closing_direction(hand: RobotModel) -> np.ndarray:
     """(na,) +1 / -1 / 0 per actuated coordinate: moving it that way brings the fingertips toward the grasp centre.
 
@@ -67,12 +78,7 @@ def geometric_closing_direction(hand: RobotModel) -> np.ndarray:
     tips = hand.fingertip_sites or hand.contact_sites
     if not tips:
         return np.zeros(hand.na)
-    q_open = hand.joints_from_actuated(open_hand(hand))
-    if hand.palm_site is not None:
-        palm = site_poses(hand, q_open, [hand.palm_site])
-        centre = palm.position[0] + GRASP_DEPTH * (palm.rotation[0] @ hand.approach_axis)
-    else:
-        centre = GRASP_DEPTH * hand.approach_axis
+    centre = grasp_centre(hand)
     base = open_hand(hand)
     # row 0: the open hand; rows 1 + 2k, 2 + 2k: coordinate k at its lower, upper bound (kept where infinite)
     bounds = np.stack(actuated_bounds(hand), axis=1)  # (na, 2)
@@ -98,3 +104,95 @@ def closing_directions(hand: RobotModel) -> np.ndarray:
         direction[hand.actuator_coordinate(actuator)] = float(sense)
     direction.setflags(write=False)
     return direction
+
+
+OPPOSITION_VALUES = 41
+"""Values, evenly over its range, at which a held coordinate's effect on the thumb is measured."""
+CLOSING_STEPS = 21
+"""Closing fractions, 0 (open) to 1 (every closing coordinate at its limit), of the path those values are tried on."""
+
+
+@dataclass(frozen=True)
+class Opposition:
+    """The held coordinate that turns the thumb into opposition, and where it does.
+
+    Attributes:
+        coordinate: index of the actuated coordinate.
+        value: [rad or m] its opposed value: the thumb's fingertip, closing with the hand, passes nearest the grasp
+            centre (:func:`grasp_centre`).
+        distance: [m] how near it passes there.
+        fingertips: how many fingertips the coordinate moves (1: the thumb alone; the SVH's also spreads the ring
+            and little finger).
+        inferred: True when the sidecar names no ``opposition_actuator`` and the coordinate was inferred.
+    """
+
+    coordinate: int
+    value: float
+    distance: float
+    fingertips: int
+    inferred: bool
+
+
+@lru_cache(maxsize=32)
+def opposition(hand: RobotModel) -> Opposition | None:
+    """The hand's opposition coordinate (its sidecar's ``opposition_actuator``, else inferred) and its opposed value.
+
+    A held coordinate (:func:`closing_directions` 0) is swept over its range (:data:`OPPOSITION_VALUES` values, the
+    other held coordinates at the open hand) while the closing coordinates move from the open hand to their limits
+    together (:data:`CLOSING_STEPS` fractions); at each value, how near each fingertip comes to the grasp centre on
+    that path is measured. The opposed value is where the fingertip the coordinate affects most comes nearest.
+
+    Inferred: the thumb is the fingertip farthest from the mean of the others at the open hand (of three or more),
+    and the coordinate is the held one that moves the thumb alone and changes its nearest approach the most (the
+    Shadow Hand's THJ5, the Allegro's ``thj1``). None when no held coordinate moves the thumb alone (the Barrett's
+    spread moves two fingers), or the hand has no held coordinates or fewer than three fingertips.
+    """
+    tips = list(hand.fingertip_sites or hand.contact_sites)
+    direction = closing_directions(hand)
+    held = [int(k) for k in np.flatnonzero(direction == 0)]
+    if hand.opposition_actuator is not None:
+        named = hand.actuator_coordinate(hand.opposition_actuator)
+        values, nearest, moved = _nearest_approach(hand, named, tips)
+        tip = int(np.argmax(np.ptp(nearest, axis=0)))
+        return _opposed(named, values, nearest[:, tip], int(moved.sum()), inferred=False)
+    if len(tips) < 3 or not held:
+        return None
+    at_open = site_poses(hand, hand.joints_from_actuated(open_hand(hand)), tips).position
+    others = (at_open.sum(axis=0) - at_open) / (len(tips) - 1)
+    thumb = int(np.argmax(np.linalg.norm(at_open - others, axis=1)))
+    best: tuple[float, Opposition] | None = None
+    for k in held:
+        values, nearest, moved = _nearest_approach(hand, k, tips)
+        if list(np.flatnonzero(moved)) != [thumb]:
+            continue
+        effect = float(np.ptp(nearest[:, thumb]))
+        if best is None or effect > best[0]:
+            best = (effect, _opposed(k, values, nearest[:, thumb], 1, inferred=True))
+    return best[1] if best is not None else None
+
+
+def _opposed(coordinate: int, values: np.ndarray, nearest: np.ndarray, fingertips: int, *, inferred: bool
+             ) -> Opposition:
+    index = int(np.argmin(nearest))
+    return Opposition(coordinate, float(values[index]), float(nearest[index]), fingertips, inferred)
+
+
+def _nearest_approach(hand: RobotModel, coordinate: int, tips: list[str]
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Held ``coordinate`` swept over its range (values (V,)) as the hand closes: how near each fingertip comes to
+    the grasp centre (V, T) [m], and which fingertips it moves (T,) bool."""
+    direction = closing_directions(hand)
+    lower, upper = actuated_bounds(hand)
+    base = open_hand(hand)
+    limit = np.where(direction > 0, upper, lower)
+    travel = np.where((direction != 0) & np.isfinite(limit), limit - base, 0.0)
+    path = base + np.linspace(0.0, 1.0, CLOSING_STEPS)[:, None] * travel  # (S, na)
+    finite = np.isfinite(lower[coordinate]) and np.isfinite(upper[coordinate])
+    values = np.linspace(lower[coordinate], upper[coordinate], OPPOSITION_VALUES) if finite \
+        else np.array([base[coordinate]])
+    actuated = np.repeat(path[None], len(values), axis=0)
+    actuated[:, :, coordinate] = values[:, None]
+    at = site_poses(hand, hand.joints_from_actuated(actuated.reshape(-1, hand.na)), tips).position
+    at = at.reshape(len(values), CLOSING_STEPS, len(tips), 3)
+    nearest = np.linalg.norm(at - grasp_centre(hand), axis=-1).min(axis=1)
+    return values, nearest, np.ptp(at, axis=0).max(axis=(0, 2)) > 1e-9

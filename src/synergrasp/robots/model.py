@@ -27,7 +27,8 @@ Sidecar keys (all optional for a user hand)::
     backdrivable = true               # hands: false locks the joints once closed (worm gears)
     clutch_couplings = ["f1_clutch"]  # hands: joint equalities a clutch releases (the Barrett TorqueSwitch)
     digit_bases = ["thumb_base", ...] # hands: the body at the base of each fingertip's digit (fingertip mapping)
-    opposition_actuator = "thumb_opp" # hands: the actuator that opposes the thumb (the placement tries values)
+    opposition_actuator = "thumb_opp" # hands: the actuator that opposes the thumb (default: robots.hand_closing.
+                                      #   opposition infers it; the placement tries values)
     palm_axes = [[0, 1, 0], ...]      # hands: the anatomical palm axes (columns: radial, distal, palmar) in the
                                       #   palm site frame, 3 rows (fingertip mapping from a human hand)
     home = { a2 = -0.5, a4 = 1.4 }    # the home posture [rad or m] by joint name (default: the MJCF keyframe
@@ -173,7 +174,8 @@ class RobotModel:
             is blocked (the Barrett TorqueSwitch); () for none.
         digit_bases: hands: the body at the base of each digit, in ``fingertip_sites`` order (the fingertip mapping
             scales each digit about its base); () when the sidecar names none.
-        opposition_actuator: hands: the actuator that turns the thumb into opposition, or None.
+        opposition_actuator: hands: the actuator that turns the thumb into opposition, or None (then
+            :func:`synergrasp.robots.hand_closing.opposition` infers one).
         palm_axes: hands: (3, 3) the anatomical palm axes (columns: radial, distal, palmar) in the palm site frame,
             or None when the sidecar does not say (the fingertip mapping needs them).
         home: (nj,) the home posture [rad or m], within the joint limits.
