@@ -10,9 +10,9 @@ give the same numbers to the bit.
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
+from bench_synthesis import best_time  # this folder is on the path of a script run from it
 
 from synergrasp.robots import load_robot
 from synergrasp.robots.hand_closing import open_hand
@@ -33,15 +33,6 @@ def per_body_loop(model, q: np.ndarray, bodies: np.ndarray, points: np.ndarray) 
     return position, J @ model.coupling
 
 
-def best_of(function, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return min(times)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--hand", action="append", help="hand name or MJCF path (repeat; default barrett)")
@@ -60,8 +51,8 @@ def main() -> None:
             ours = point_jacobians(model, q, bodies, points, actuated=True)
             loop = per_body_loop(model, q, bodies, points)
             same = all(np.array_equal(a, b) for a, b in zip(ours, loop))
-            t_loop = best_of(lambda: per_body_loop(model, q, bodies, points), args.repeats)
-            t_ours = best_of(lambda: point_jacobians(model, q, bodies, points, actuated=True), args.repeats)
+            t_loop = best_time(lambda: per_body_loop(model, q, bodies, points), args.repeats)
+            t_ours = best_time(lambda: point_jacobians(model, q, bodies, points, actuated=True), args.repeats)
             label = name.split("/")[-2] if "/" in name else name
             print(f"| {label} | {batch} | {1e3 * t_loop:.2f} | {1e3 * t_ours:.2f} | {t_loop / t_ours:.1f}x | {same} |",
                   flush=True)
