@@ -138,9 +138,8 @@ def test_palm_axes_point_distal_along_the_fingers_and_radial_to_the_thumb(name):
 def test_joint_limits_as_constraints_keep_the_task_where_clipping_fights_it():
     """The null-space objective pulls j1 to 0.6 past its limit 0.3. Clipped after each step (``project``), j1 sits
     at 0.3 and the task's share of each step assumed it moved, so the orientation error (the quaternion error's largest
-    component) settles at 0.012; with the
-    limits as constraints (``bounds``) j1 stops short of its limit, the other joints do the task, and the error
-    vanishes."""
+    component) settles at 0.012; with the limits as constraints (``bounds``) j1 stops short of its limit, the other
+    joints do the task, and the error vanishes."""
     model = compile_model(mujoco.MjModel.from_xml_string(ORIENTATION_CHAIN), name="chain", sidecar={"kind": "arm"})
     rng = np.random.default_rng(3)
     q_goal = rng.uniform(-0.6, 0.6, (5, 4))

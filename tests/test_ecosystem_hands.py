@@ -98,7 +98,8 @@ def test_the_thumb_opposition_of_a_hand_as_shipped_is_inferred_and_opposes(hand_
     """Issue 13, item 1: with no sidecar, the held coordinate that turns the thumb (the fingertip farthest from the
     others) toward the fingers is found, and at its opposed value the closing thumb passes nearer the grasp centre
     than at any other value of its range or at the spread values the trials started it at before (measured through
-    MuJoCo's kinematics: Shadow 14.8 mm at +0.37 rad against 39-96 mm, Allegro 11.6 mm at +0.59 against 16-60)."""
+    MuJoCo's kinematics: Shadow 14.8 mm at +0.37 rad against 19-102 mm at the old starts, Allegro 11.6 mm at +0.59
+    against 12-58 mm)."""
     from synergrasp.generate.trials import SPREAD_VALUES
     from synergrasp.robots.hand_closing import actuated_bounds, opposition
 

@@ -148,26 +148,28 @@ def opposition(hand: RobotModel) -> Opposition | None:
     spread moves two fingers), or the hand has no held coordinates or fewer than three fingertips.
     """
     tips = list(hand.fingertip_sites or hand.contact_sites)
-    direction = closing_directions(hand)
-    held = [int(k) for k in np.flatnonzero(direction == 0)]
+    if not tips:
+        return None
+    sweep = _ThumbSweep.of(hand, tips)
     if hand.opposition_actuator is not None:
         named = hand.actuator_coordinate(hand.opposition_actuator)
-        values, nearest, moved = _nearest_approach(hand, named, tips)
+        values, nearest, moved = sweep.nearest_approach(named)
         tip = int(np.argmax(np.ptp(nearest, axis=0)))
         return _opposed(named, values, nearest[:, tip], int(moved.sum()), inferred=False)
-    if len(tips) < 3 or not held:
+    held = np.flatnonzero(closing_directions(hand) == 0)
+    if len(tips) < 3 or not len(held):
         return None
     at_open = site_poses(hand, hand.joints_from_actuated(open_hand(hand)), tips).position
     others = (at_open.sum(axis=0) - at_open) / (len(tips) - 1)
     thumb = int(np.argmax(np.linalg.norm(at_open - others, axis=1)))
     best: tuple[float, Opposition] | None = None
     for k in held:
-        values, nearest, moved = _nearest_approach(hand, k, tips)
+        values, nearest, moved = sweep.nearest_approach(int(k))
         if list(np.flatnonzero(moved)) != [thumb]:
             continue
         effect = float(np.ptp(nearest[:, thumb]))
         if best is None or effect > best[0]:
-            best = (effect, _opposed(k, values, nearest[:, thumb], 1, inferred=True))
+            best = (effect, _opposed(int(k), values, nearest[:, thumb], 1, inferred=True))
     return best[1] if best is not None else None
 
 
@@ -177,22 +179,36 @@ def _opposed(coordinate: int, values: np.ndarray, nearest: np.ndarray, fingertip
     return Opposition(coordinate, float(values[index]), float(nearest[index]), fingertips, inferred)
 
 
-def _nearest_approach(hand: RobotModel, coordinate: int, tips: list[str]
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Held ``coordinate`` swept over its range (values (V,)) as the hand closes: how near each fingertip comes to
-    the grasp centre (V, T) [m], and which fingertips it moves (T,) bool."""
-    direction = closing_directions(hand)
-    lower, upper = actuated_bounds(hand)
-    base = open_hand(hand)
-    limit = np.where(direction > 0, upper, lower)
-    travel = np.where((direction != 0) & np.isfinite(limit), limit - base, 0.0)
-    path = base + np.linspace(0.0, 1.0, CLOSING_STEPS)[:, None] * travel  # (S, na)
-    finite = np.isfinite(lower[coordinate]) and np.isfinite(upper[coordinate])
-    values = np.linspace(lower[coordinate], upper[coordinate], OPPOSITION_VALUES) if finite \
-        else np.array([base[coordinate]])
-    actuated = np.repeat(path[None], len(values), axis=0)
-    actuated[:, :, coordinate] = values[:, None]
-    at = site_poses(hand, hand.joints_from_actuated(actuated.reshape(-1, hand.na)), tips).position
-    at = at.reshape(len(values), CLOSING_STEPS, len(tips), 3)
-    nearest = np.linalg.norm(at - grasp_centre(hand), axis=-1).min(axis=1)
-    return values, nearest, np.ptp(at, axis=0).max(axis=(0, 2)) > 1e-9
+@dataclass(frozen=True)
+class _ThumbSweep:
+    """What every held coordinate's sweep shares: the closing path (S, na) from the open hand to the closing
+    coordinates' limits, the grasp centre (3,) [m] and the fingertips measured."""
+
+    hand: RobotModel
+    path: np.ndarray
+    centre: np.ndarray
+    tips: list[str]
+
+    @classmethod
+    def of(cls, hand: RobotModel, tips: list[str]) -> _ThumbSweep:
+        direction = closing_directions(hand)
+        lower, upper = actuated_bounds(hand)
+        base = open_hand(hand)
+        limit = np.where(direction > 0, upper, lower)
+        travel = np.where((direction != 0) & np.isfinite(limit), limit - base, 0.0)
+        return cls(hand, base + np.linspace(0.0, 1.0, CLOSING_STEPS)[:, None] * travel, grasp_centre(hand), tips)
+
+    def nearest_approach(self, coordinate: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``coordinate`` swept over its range (values (V,)) along the closing path: how near each fingertip comes
+        to the grasp centre (V, T) [m], and which fingertips it moves (T,) bool."""
+        hand = self.hand
+        lower, upper = actuated_bounds(hand)
+        finite = np.isfinite(lower[coordinate]) and np.isfinite(upper[coordinate])
+        values = np.linspace(lower[coordinate], upper[coordinate], OPPOSITION_VALUES) if finite \
+            else self.path[:1, coordinate]
+        actuated = np.repeat(self.path[None], len(values), axis=0)
+        actuated[:, :, coordinate] = values[:, None]
+        at = site_poses(hand, hand.joints_from_actuated(actuated.reshape(-1, hand.na)), self.tips).position
+        at = at.reshape(len(values), CLOSING_STEPS, len(self.tips), 3)
+        nearest = np.linalg.norm(at - self.centre, axis=-1).min(axis=1)
+        return values, nearest, np.ptp(at, axis=0).max(axis=(0, 2)) > 1e-9

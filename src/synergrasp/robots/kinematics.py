@@ -371,23 +371,24 @@ def point_jacobians(
         raise InvalidParameterError(
             f"The 'bodies' parameter must have one entry per point ({points.shape[0]}). Got shape {bodies.shape} instead."
         )
-    state = _forward(model, q, _needed_bodies(model, bodies), track_joints=True)
+    needed = _needed_bodies(model, bodies)
+    state = _forward(model, q, needed, track_joints=True)
     batch = q.shape[0]
     tree = model.tree
     used, slot = np.unique(bodies, return_inverse=True)
     origin = np.stack([_vector(state.body_position[int(b)], batch) for b in used], axis=1)[:, slot]  # (batch, n, 3)
     R = np.stack([_matrix(state.body_rotation[int(b)], batch) for b in used], axis=1)[:, slot]  # (batch, n, 3, 3)
     position = origin + R[..., 0] * points[:, 0, None] + R[..., 1] * points[:, 1, None] + R[..., 2] * points[:, 2, None]
-    # per joint, all the points it moves at once (the bodies below it), rather than per body
-    by_joint = np.zeros((model.nj, batch, len(bodies), 3))
-    for j in np.flatnonzero(np.isin(tree.joint_body, list(_needed_bodies(model, used)))):
+    # per joint, all the points it moves at once (those on the bodies below it), rather than per body
+    J = np.zeros((batch, len(bodies), 3, model.nj))
+    for j in np.flatnonzero(np.isin(tree.joint_body, list(needed))):
         rows = np.flatnonzero(np.array([int(tree.joint_body[j]) in tree.body_ancestors[int(b)] for b in used])[slot])
         axis = _vector(state.joint_axis[int(j)], batch)[:, None, :]
+        column = J[..., j]  # (batch, n, 3), a view
         if tree.joint_is_hinge[j]:
-            by_joint[j][:, rows] = np.cross(axis, position[:, rows] - _vector(state.joint_anchor[int(j)], batch)[:, None, :])
+            column[:, rows] = np.cross(axis, position[:, rows] - _vector(state.joint_anchor[int(j)], batch)[:, None, :])
         else:
-            by_joint[j][:, rows] = axis
-    J = np.ascontiguousarray(np.moveaxis(by_joint, 0, -1))  # (batch, n, 3, nj)
+            column[:, rows] = axis
     if actuated:
         J = J @ model.coupling
     if single:
