@@ -1,5 +1,10 @@
 """Meshes: loading errors, repair, exact signed distance against trimesh, export round trips, convex decomposition."""
 
+import pickle
+import subprocess
+import sys
+
+import h5py
 import numpy as np
 import pytest
 import trimesh
@@ -52,6 +57,33 @@ def test_mesh_gradient_matches_finite_differences():
     smooth = np.linalg.norm(numeric, axis=1) > 1 - 1e-5
     assert smooth.mean() > 0.9
     np.testing.assert_allclose(numeric[smooth], gradient[smooth], atol=1e-5)
+
+
+def test_a_mesh_whose_distance_field_is_built_pickles_and_measures_the_same():
+    mesh = Mesh.from_trimesh(_torus())
+    points = np.random.default_rng(2).uniform(-0.08, 0.08, (100, 3))
+    before = mesh.signed_distance(points)  # builds the field and its libigl tree
+    copy = pickle.loads(pickle.dumps(mesh))
+    np.testing.assert_array_equal(copy.signed_distance(points), before)
+
+
+def test_generate_on_a_mesh_file_over_worker_processes_exits_cleanly_and_equals_one_process(tmp_path):
+    """Two chunks over two workers: the mesh (with its distance field) goes to the workers, and their exit says
+    nothing on stderr (libigl's trees freed before the interpreter's teardown)."""
+    box = tmp_path / "box.stl"
+    trimesh.creation.box(extents=(0.06, 0.06, 0.12)).export(box)
+    files = {}
+    for workers in (2, 1):
+        out = tmp_path / f"grasps_{workers}.h5"
+        result = subprocess.run([sys.executable, "-m", "synergrasp", "generate", "--hand", "barrett", "--object",
+                                 str(box), "--positions", "1", "--orientations", "161", "--workers", str(workers),
+                                 "--quiet", "--out", str(out)], capture_output=True, text=True)
+        assert result.returncode == 0 and result.stderr == "", result.stderr[-2000:]
+        with h5py.File(out) as f:
+            files[workers] = {key: f[key][()] for key in ("position", "joints", "feasible")}
+    assert len(files[2]["feasible"]) == 161
+    for key in files[1]:
+        np.testing.assert_array_equal(files[2][key], files[1][key], err_msg=key)
 
 
 @pytest.mark.parametrize("suffix", ["obj", "stl", "ply"])

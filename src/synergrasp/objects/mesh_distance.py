@@ -10,6 +10,8 @@ exact, near the surface or far from it.
 
 from __future__ import annotations
 
+import atexit
+import weakref
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -66,6 +68,18 @@ def closest_points_on_triangles(points: np.ndarray, triangles: np.ndarray) -> tu
     return candidates[feature, np.arange(len(points))], feature
 
 
+_FIELDS: weakref.WeakSet[MeshDistanceField] = weakref.WeakSet()
+"""Every live field, so that :func:`_release_trees` can free their libigl trees."""
+
+
+@atexit.register
+def _release_trees() -> None:
+    """Free the libigl trees of the fields still alive at exit (held by caches, or by a worker process's shared
+    state): freed later, in the interpreter's teardown, nanobind reports each one on stderr as a leak."""
+    for field in list(_FIELDS):
+        field.tree = None
+
+
 class MeshDistanceField:
     """Signed distance to a mesh given by ``vertices`` (V, 3) [m] and ``faces`` (F, 3) (outward counter-clockwise),
     watertight unless ``winding`` (its winding number) is given to tell inside from outside."""
@@ -101,6 +115,11 @@ class MeshDistanceField:
         )
         self.tree = igl.AABB()
         self.tree.init(self.vertices, self.faces)
+        _FIELDS.add(self)
+
+    def __reduce__(self) -> tuple:
+        """Pickled as its mesh (libigl's tree cannot be): a worker process builds the tree anew."""
+        return MeshDistanceField, (self.vertices, self.faces, self.winding)
 
     def query(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Signed distance (n,) [m] (negative inside), closest surface points (n, 3) [m] and the unit outward
