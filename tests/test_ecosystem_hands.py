@@ -149,3 +149,35 @@ def test_a_hand_as_shipped_meets_the_issue_targets_on_the_objects_it_meets_them(
     assert grasps.feasible.mean() >= 0.6
     _, result = validate_grasp_set(grasps.select(np.flatnonzero(grasps.feasible)), hand, obj, workers=2)
     assert result.success.mean() >= 0.75
+
+
+def test_a_soft_servo_is_squeezed_as_far_past_the_grasp_as_its_force_limit_needs():
+    """The Shadow's finger servos (kp 1 N m/rad; the J1 + J2 tendons kp 0.5 over two joints; 1 N m limits) push with
+    their force limit only 1 rad past where they stall, checked against MuJoCo's own actuator forces; the Barrett's
+    (kp 10, 2.5 N m) within 0.25 rad, so the protocol's 0.3 rad is kept for it."""
+    import mujoco
+
+    from synergrasp.robots.hand_closing import closing_directions
+    from synergrasp.sim.scene import physics_scene
+
+    far_away = get_object("sphere:diameter=0.02").transformed(position=(1.0, 1.0, 1.0))
+    barrett = load_robot("barrett")
+    error = physics_scene(barrett, far_away, fixed_object=True).saturating_error(closing_directions(barrett))
+    np.testing.assert_allclose(error, [0.0, 0.25, 0.25, 0.25])
+    shadow = load_robot(str(HANDS / "shadow_hand" / "right_hand.xml"))
+    scene = physics_scene(shadow, far_away, fixed_object=True)
+    direction = closing_directions(shadow)
+    error = scene.saturating_error(direction)
+    closing = np.flatnonzero(direction)
+    assert np.all(error[closing] >= 1.0 - 1e-12) and np.all(error[direction == 0] == 0.0)
+    data = mujoco.MjData(scene.model)
+    start = shadow.clip_actuated(np.full(shadow.na, 0.1))
+    scene.set_joints(data, shadow.joints_from_actuated(start))
+    m, ids = scene.model, scene.actuators[closing]
+    for fraction in (0.5, 1.0):
+        scene.set_servo_targets(data, start + fraction * error * direction)
+        mujoco.mj_forward(m, data)
+        inside = (data.ctrl[ids] >= m.actuator_ctrlrange[ids, 0]) & (data.ctrl[ids] <= m.actuator_ctrlrange[ids, 1])
+        assert inside.sum() >= 8  # every finger's two servos (the thumb's base runs out of control range)
+        limit = np.where(direction[closing] > 0, m.actuator_forcerange[ids, 1], -m.actuator_forcerange[ids, 0])
+        np.testing.assert_allclose(np.abs(data.actuator_force[ids][inside]), fraction * limit[inside], rtol=1e-9)

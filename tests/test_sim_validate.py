@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import synergrasp  # noqa: F401, I001 (first: it sets MUJOCO_GL=egl before MuJoCo loads, for offscreen renders)
 import mujoco
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -200,8 +202,15 @@ def test_without_a_clutch_the_blocked_finger_stays_coupled(barrett):
     assert q["f3_prox"] < 0.5 and q["f3_dist"] == pytest.approx(q["f3_prox"] / 3, abs=1e-3)
 
 
-@pytest.mark.parametrize("hand_name", ["barrett", "schunk_svh"])
+SHADOW = Path(__file__).resolve().parents[2] / "shared" / "ecosystem" / "hands" / "shadow_hand" / "right_hand.xml"
+
+
+@pytest.mark.parametrize("hand_name", ["barrett", "schunk_svh", pytest.param(str(SHADOW), marks=pytest.mark.skipif(
+    not SHADOW.is_file(), reason="the shared ecosystem hands are not on this machine"))])
 def test_unobstructed_closing_reaches_the_clipped_targets(hand_name):
+    """The servo targets end ``closing`` past the grasp, or as far as a soft servo needs to reach its force limit
+    (the Shadow's); the joints reach them where the servos are stiff enough to in the closing's time (not the
+    Shadow's: kp 1 N m/rad against its joints' damping)."""
     hand = load_robot(hand_name)
     far_away = get_object("sphere:diameter=0.02").transformed(position=(1.0, 1.0, 1.0))
     scene = physics_scene(hand, far_away, fixed_object=True)
@@ -209,8 +218,12 @@ def test_unobstructed_closing_reaches_the_clipped_targets(hand_name):
     grasp = hand.joints_from_actuated(0.5 * (hand.actuated_lower + hand.actuated_upper))
     options = ExecutionOptions(closing=0.3)
     execution = execute_grasp(scene, data, np.zeros(3), np.eye(3), grasp, options)
-    expected = hand.clip_actuated(hand.actuated_from_joints(grasp) + options.closing * closing_directions(hand))
-    np.testing.assert_allclose(hand.actuated_from_joints(execution.joints), expected, atol=0.03)
+    direction = closing_directions(hand)
+    squeeze = np.maximum(options.closing, scene.saturating_error(direction))
+    expected = hand.clip_actuated(hand.actuated_from_joints(grasp) + squeeze * direction)
+    np.testing.assert_allclose(data.ctrl[scene.actuators], scene.servo_gain * expected + scene.servo_bias, atol=1e-12)
+    if hand_name != str(SHADOW):
+        np.testing.assert_allclose(hand.actuated_from_joints(execution.joints), expected, atol=0.03)
     assert not execution.switched.any()
 
 

@@ -15,7 +15,9 @@ One execution, from ``mj_resetData``:
 3. **Close.** Each closing actuator's servo target moves at constant speed (over ``ramp_fraction`` of
    ``close_time``) from the pre-grasp to ``closing`` past the grasp's value in its closing direction (clipped), so
    a finger that meets the object stalls against it and the servo's force limit (the MJCF ``forcerange``) sets the
-   grip. With ``hold_object``, the targets first stop at the grasp's own values for ``close_time`` (the fingers
+   grip; a servo too soft to reach its force limit ``closing`` past the contact (kp x ``closing`` < the limit: the
+   Shadow Hand's, kp 1 and 0.5 N m / rad for 1 N m) gets its target as far past as it needs
+   (:meth:`~synergrasp.sim.scene.PhysicsScene.saturating_error`). With ``hold_object``, the targets first stop at the grasp's own values for ``close_time`` (the fingers
    come to rest on the held object, each at its contact), the object is released, and only then do they move on to
    ``closing`` past them over ``ramp_fraction`` of ``squeeze_time``: the squeeze builds up on a free object, which
    moves slowly to where the fingers balance. (``squeeze_held``: the squeeze builds up on the held object, which
@@ -126,7 +128,8 @@ def execute_grasp(
     direction = closing_directions(hand)
     actuated = hand.actuated_from_joints(joints)
     opened = hand.clip_actuated(actuated - options.opening * direction)
-    target = hand.clip_actuated(actuated + options.closing * direction)
+    squeeze = np.maximum(options.closing, scene.saturating_error(direction))
+    target = hand.clip_actuated(actuated + squeeze * direction)
     approach = rotation @ approach_direction(hand, joints)
     start = position - options.retreat * approach
 

@@ -51,7 +51,8 @@ class ExecutionOptions:
     Attributes:
         retreat: back-off of the pre-grasp along the approach axis [m].
         opening: opening of each closing actuator at the pre-grasp [rad].
-        closing: servo target beyond the grasp's value of each closing actuator [rad].
+        closing: servo target beyond the grasp's value of each closing actuator [rad] (at least: a servo that needs more
+            to reach its force limit gets more, :meth:`~synergrasp.sim.scene.PhysicsScene.saturating_error`).
         approach_time: duration of the straight-line approach [s].
         close_time: duration of the closing [s] (with ``hold_object``: to the grasp's own posture).
         squeeze_time: with ``hold_object`` (and not ``squeeze_held``), duration of the squeeze after the object is

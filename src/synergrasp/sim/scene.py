@@ -322,6 +322,18 @@ class PhysicsScene:
         """Set the servo of each actuated coordinate to hold it at ``actuated`` (na,) [rad or m]."""
         data.ctrl[self.actuators] = self.servo_gain * actuated + self.servo_bias
 
+    def saturating_error(self, direction: np.ndarray) -> np.ndarray:
+        """(na,) [rad or m] how far past a coordinate, in ``direction`` (na,) (+1 / -1 / 0), its servo's target must
+        be for the servo to push with its whole force limit: the MJCF ``forcerange`` bound on that side over the
+        servo's stiffness per unit of the coordinate (kp x its length per unit); 0 for a servo without a force limit
+        or that is not a position servo."""
+        m, a = self.model, self.actuators
+        stiffness = -m.actuator_biasprm[a, 1] * np.abs(self.servo_gain)  # [N m / rad] or [N / m]
+        position_servo = (m.actuator_biastype[a] == int(mujoco.mjtBias.mjBIAS_AFFINE)) & (stiffness > 0)
+        limit = np.where(direction > 0, m.actuator_forcerange[a, 1], -m.actuator_forcerange[a, 0])
+        usable = position_servo & (m.actuator_forcelimited[a] != 0) & (limit > 0) & (direction != 0)
+        return np.divide(limit, stiffness, out=np.zeros(len(a)), where=usable)
+
     def lock_joints(self, data: mujoco.MjData) -> None:
         """Hold every hand joint at its current value (activate the lock equalities; they act from the next step)."""
         self.model.eq_data[self.locks, 0] = data.qpos[self.qpos_address]
