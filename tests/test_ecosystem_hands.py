@@ -140,9 +140,9 @@ def test_trials_start_the_shadow_thumb_opposed_and_cycle_its_finger_spreads():
 ])
 def test_a_hand_as_shipped_meets_the_issue_targets_on_the_objects_it_meets_them(hand_folder, spec):
     """Issue 13, item 6, on the benchmark's 40 trials (4 positions x 10 orientations) and default protocol: >= 60 %
-    of trials feasible and >= 75 % of the feasible grasps held. Measured (docs/benchmarks.md, "The thumb started
-    opposed"): Allegro sphere 40/40 and 34/40, cylinder 39/40 and 33/39, Shadow sphere 37/40 and 33/37. The rows
-    that miss are not asserted: the Allegro box holds 65 %, the Shadow cylinder is 38 % feasible, its box holds 24 %."""
+    of trials feasible and >= 75 % of the feasible grasps held. Measured (docs/benchmarks.md, "The squeeze to the
+    force limit"): Allegro sphere 40/40 and 34/40, cylinder 39/40 and 33/39, Shadow sphere 37/40 and 35/37. The rows
+    that miss are not asserted: the Allegro box holds 65 %, the Shadow cylinder is 38 % feasible, its box holds 42 %."""
     path = str(HANDS / hand_folder / "right_hand.xml")
     hand, obj = load_robot(path), get_object(spec)
     grasps = generate_grasps(hand, obj, positions=4, orientations=10, workers=2, hand_name=path, object_name=spec)
