@@ -3,6 +3,8 @@ interrupted and resumed, parallel equal to serial."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -120,6 +122,41 @@ def test_a_dataset_writes_a_shard_per_object_and_stage_and_an_index_that_re_runs
     assert (more.ran, more.kept) == (1, 0) and len(read_grasps(shard_path(tmp_path / "ds", SPHERE, "generate"))) == 6
     with pytest.raises(InvalidParameterError, match="a dataset of hand 'barrett'"):
         build_dataset(entries[:1], tmp_path / "ds", DatasetSettings(hand="schunk_svh", trials=2), workers=1)
+
+
+def test_a_file_edited_in_place_makes_its_shards_anew_and_the_others_are_kept(tmp_path):
+    """The stage keys hold a digest of what the hand's and the objects' files hold, not only their names: a mesh
+    rewritten with another size makes its object's shard anew; a file touched but not changed keeps it; an edited
+    sidecar makes every shard anew."""
+    import trimesh
+
+    from synergrasp.robots import load_robot
+
+    box = tmp_path / "box.stl"
+    trimesh.creation.box(extents=(0.05, 0.04, 0.06)).export(box)
+    models = Path(load_robot("barrett").mjcf_path).parent
+    mjcf, sidecar = tmp_path / "hand.xml", tmp_path / "hand.toml"
+    mjcf.write_text((models / "barrett.xml").read_text())
+    sidecar.write_text((models / "barrett.toml").read_text())
+    entries = [ObjectEntry(str(box)), SPHERE]
+    settings = DatasetSettings(hand=f"{mjcf}?sidecar={sidecar}", trials=2, positions=1, restarts=0,
+                               stages=("generate",))
+    folder = tmp_path / "ds"
+
+    def run() -> tuple[int, int]:
+        result = build_dataset(entries, folder, settings, workers=1)
+        return result.ran, result.kept
+
+    assert run() == (2, 0)
+    before = read_grasps(shard_path(folder, entries[0], "generate"))
+    box.write_bytes(box.read_bytes())  # the same bytes, written again
+    assert run() == (0, 2)
+    trimesh.creation.box(extents=(0.05, 0.04, 0.09)).export(box)
+    assert run() == (1, 1)
+    after = read_grasps(shard_path(folder, entries[0], "generate"))
+    assert not np.array_equal(after.position, before.position)  # the taller box: other start poses
+    sidecar.write_text(sidecar.read_text() + "\n# edited\n")
+    assert run() == (2, 0)
 
 
 def test_the_index_is_read_with_its_journal_whose_torn_last_line_is_left_out(tmp_path):

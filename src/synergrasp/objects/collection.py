@@ -28,8 +28,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from synergrasp.digest import files_digest
 from synergrasp.errors import InvalidParameterError
-from synergrasp.objects.description import DESCRIPTION_FORMATS
+from synergrasp.objects.description import DESCRIPTION_FORMATS, description_digest
 from synergrasp.objects.mesh import MESH_FORMATS
 
 MANIFEST_COLUMNS = ("object", "scale", "count")
@@ -55,6 +56,20 @@ class ObjectEntry:
         stem = Path(self.spec.split("?")[0]).stem if _is_path_like(self.spec) else self.spec.split(":")[0]
         stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", stem).strip("._") or "object"
         return f"{stem[:48]}-{hashlib.sha256(self.spec.encode()).hexdigest()[:8]}"
+
+
+def source_digest(spec: str) -> str:
+    """The digest of the files an object spec loads (:mod:`synergrasp.digest`): a mesh file's bytes, an MJCF's or
+    URDF's (:func:`~synergrasp.objects.description.description_digest`), every file of an object folder; "" for a
+    spec that names no file (a family spec, a built-in name: the code's version covers those)."""
+    path = Path(spec.split("?")[0])
+    if not _is_path_like(spec) or not path.exists():
+        return ""
+    if path.is_dir():
+        return files_digest(sorted(p for p in path.rglob("*") if p.is_file()), root=path)
+    if path.suffix.lower().lstrip(".") in DESCRIPTION_FORMATS:
+        return description_digest(path)
+    return files_digest([path])
 
 
 def _is_path_like(text: str) -> bool:

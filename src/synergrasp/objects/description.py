@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from synergrasp.digest import files_digest, model_digest
 from synergrasp.errors import MeshError
 from synergrasp.objects.mesh import MESH_FORMATS, Mesh
 from synergrasp.objects.mujoco_geometry import GeomRecord, geom_triangles
@@ -93,6 +94,29 @@ def _urdf_mesh_file(path: Path, filename: str) -> Path:
     if candidate.suffix.lower().lstrip(".") not in MESH_FORMATS:
         raise MeshError(f"object URDF {path}: mesh {candidate.name} must be .obj, .stl or .ply")
     return candidate
+
+
+def description_digest(path: Path) -> str:
+    """The digest of what an object description loads: an MJCF's compiled model (its includes and meshes with it),
+    a URDF's text and its mesh files; the file's bytes alone where it does not load (its loader reports that)."""
+    if path.suffix.lower() == ".xml":
+        import mujoco
+
+        mujoco.mj_clearCache(mujoco.mj_getCache())  # else a mesh file read before in this process is not read again
+        try:
+            return model_digest(mujoco.MjModel.from_xml_path(str(path)))
+        except Exception:  # noqa: BLE001 (MuJoCo raises ValueError; the loader gives the one-line error)
+            return files_digest([path])
+    meshes = []
+    try:
+        for shape in ElementTree.parse(path).getroot().iter("mesh"):
+            try:
+                meshes.append(_urdf_mesh_file(path, shape.get("filename", "")))
+            except MeshError:
+                continue
+    except (ElementTree.ParseError, OSError):
+        pass
+    return files_digest([path, *meshes])
 
 
 def _urdf_geoms(path: Path) -> tuple[list[GeomRecord], list[GeomRecord]]:

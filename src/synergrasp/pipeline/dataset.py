@@ -19,7 +19,8 @@ object's; its object task then finds every trial done, writes the generate shard
 trial, as one task would have made) and removes the parts.
 
 A stage's shard is kept when its index row is ``done`` with the settings hash the stage has now
-(:func:`synergrasp.pipeline.ledger.step_key` of its settings, the object, the hand and the shard it reads). An
+(:func:`synergrasp.pipeline.ledger.step_key` of its settings, the object and the hand with a digest of what their
+files hold, and the shard it reads). An
 interrupted generate shard (its finished chunks, checkpointed every few seconds, with ``complete`` False and the
 hash in its attributes) is resumed from those chunks. An object whose stage fails (a broken mesh) gets a ``failed``
 row with the one-line error, and the others go on.
@@ -45,7 +46,7 @@ from synergrasp.graspable.paper import PAPER_SYNERGIES, PAPER_TRIALS
 from synergrasp.io import GraspWriter, read_grasps, write_grasps
 from synergrasp.io.dataset_index import (REWRITE_INTERVAL, DatasetIndex, IndexRow, append_journal, index_path, now_utc,
                                          read_index, write_index)
-from synergrasp.objects.collection import ObjectEntry
+from synergrasp.objects.collection import ObjectEntry, source_digest
 from synergrasp.parallel import disconnect_ray, ray_address, run_ray_tasks, run_tasks
 from synergrasp.pipeline.ledger import step_key
 from synergrasp.sim.options import ValidationOptions
@@ -147,13 +148,16 @@ class DatasetSettings:
         positions = min(self.positions, count)
         return positions, math.ceil(count / positions)
 
-    def keys(self, entry: ObjectEntry) -> dict[str, str]:
+    def keys(self, entry: ObjectEntry, hand_digest: str) -> dict[str, str]:
         """The settings hash of the generate and validate stages of ``entry`` (each includes the hash of the stage
-        before; the later stages' hashes come from :meth:`LearnSettings.keys`)."""
+        before; the later stages' hashes come from :meth:`LearnSettings.keys`), with the hand's files of digest
+        ``hand_digest`` (:meth:`~synergrasp.robots.model.RobotModel.content_digest`) and the object's
+        (:func:`~synergrasp.objects.collection.source_digest`): a file edited in place makes its shards anew."""
         positions, orientations = self.grid(entry)
         generate = step_key("dataset.generate", {"hand": self.hand, "object": entry.spec, "positions": positions,
                                                  "orientations": orientations, "seed": self.seed,
-                                                 "restarts": self.restarts})
+                                                 "restarts": self.restarts, "hand_files": hand_digest,
+                                                 "object_files": source_digest(entry.spec)})
         return {"generate": generate, "validate": step_key("dataset.validate", self.validation, generate)}
 
 
@@ -564,10 +568,13 @@ def build_dataset(entries: Sequence[ObjectEntry], folder: str | os.PathLike[str]
     folder = Path(folder).absolute()  # as the workers see it, wherever they run
     folder.mkdir(parents=True, exist_ok=True)
     previous = _open_index(folder, settings.hand)
+    from synergrasp.robots import load_robot
+
+    hand_digest = load_robot(settings.hand).content_digest()
     first = tuple(stage for stage in settings.stages if stage not in LEARN_STAGES)
     rows, tasks, kept = [], [], 0
     for entry in entries:
-        keys, todo = settings.keys(entry), []
+        keys, todo = settings.keys(entry, hand_digest), []
         for stage in first:
             row = None if todo or previous is None else _kept(previous.row(entry.key, stage), folder, keys[stage])
             if row is None:

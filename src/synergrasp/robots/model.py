@@ -52,6 +52,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from synergrasp.digest import model_digest
 from synergrasp.errors import InvalidParameterError, ModelError, NotFoundError
 from synergrasp.robots.inference import PALM_SITE, body_descends_from, infer_root_body, inferred_sites
 from synergrasp.robots.linkage import fit_linkage
@@ -283,6 +284,13 @@ class RobotModel:
             root_position=_readonly(p_root),
             root_rotation=_readonly(R_root),
         )
+
+    def content_digest(self) -> str:
+        """A digest of what the robot was loaded from (:func:`synergrasp.digest.model_digest` of its compiled model
+        with its sidecar's text): it changes when the MJCF, a file it includes, a mesh it reads or the sidecar is
+        edited."""
+        sidecar = self.sidecar_path.read_text() if self.sidecar_path is not None and self.sidecar_path.is_file() else ""
+        return model_digest(self.mj_model, sidecar)
 
     def actuator_controls(self, actuated: np.ndarray) -> np.ndarray:
         """The controls (batch, nu) of the robot's actuators (``actuator_names`` order) that put each at the length
