@@ -55,6 +55,46 @@ def test_validate_json_into_a_copy_leaves_the_input_unchanged(tmp_path, capsys, 
     assert read_grasps(source).success is None
 
 
+def test_an_interrupted_validation_keeps_its_verdicts_and_a_second_run_tests_only_the_rest(tmp_path, capsys,
+                                                                                             grasp_file_rows,
+                                                                                             monkeypatch):
+    """Ctrl-C after the first task of 4 grasps: the file keeps their verdicts (the others untested, marked), exit
+    130; run again, only the 5 others are tested, and the file equals an uninterrupted validation's."""
+    from synergrasp.progress import Progress
+    from synergrasp.sim.validate import INTERRUPTED_ATTR, TESTED_COLUMN
+
+    rows = grasp_file_rows.select([0, 1, 2, 0, 1, 2, 0, 1, 2])
+    whole, path = tmp_path / "whole.h5", tmp_path / "g.h5"
+    write_grasps(whole, rows)
+    write_grasps(path, rows)
+    assert main(["validate", str(whole), "--workers", "1", "--quiet"]) == 0
+    expected = read_grasps(whole)
+    original = Progress.set
+
+    def interrupt_after_the_first_task(self, done):
+        original(self, done)
+        if done >= 4:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(Progress, "set", interrupt_after_the_first_task)
+    capsys.readouterr()
+    assert main(["validate", str(path), "--workers", "1", "--quiet"]) == 130
+    assert "interrupted; kept the verdicts of 4 of 9 grasps" in capsys.readouterr().err
+    kept = read_grasps(path)
+    assert kept.extra[TESTED_COLUMN].tolist() == [True] * 4 + [False] * 5 and kept.attrs[INTERRUPTED_ATTR]
+    assert kept.success.tolist() == expected.success[:4].tolist() + [False] * 5
+    monkeypatch.setattr(Progress, "set", original)
+    assert main(["validate", str(path), "--workers", "1", "--quiet"]) == 0
+    assert "5 tested now" in capsys.readouterr().out
+    resumed = read_grasps(path)
+    np.testing.assert_array_equal(resumed.success, expected.success)
+    assert TESTED_COLUMN not in resumed.extra and not resumed.attrs[INTERRUPTED_ATTR]
+    assert {k: v for k, v in resumed.attrs.items() if k != INTERRUPTED_ATTR} == {
+        k: v for k, v in expected.attrs.items() if k != INTERRUPTED_ATTR}
+    assert main(["validate", str(path), "--workers", "1", "--quiet", "--friction", "0.4"]) == 0  # other settings
+    assert "tested now" not in capsys.readouterr().out  # test every row anew
+
+
 def test_validate_in_place_writes_the_success_column(tmp_path, capsys, grasp_file_rows):
     path = tmp_path / "g.h5"
     write_grasps(path, grasp_file_rows.select([0, 1]))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 
@@ -105,31 +106,51 @@ def run_validate(args: argparse.Namespace) -> int:
                                         "dexgraspbench protocol has the benchmark's fixed settings")
     options = _options(args) if args.protocol != "dexgraspbench" else None  # checked before any file is read
     grasps, hand, obj = read_grasp_input(args.file, hand=args.hand, obj=args.object)
-    with progress("validate", len(grasps), quiet=args.quiet or args.json) as bar:
-        if args.protocol == "dexgraspbench":
-            from synergrasp.sim.dexgraspbench import benchmark_grasp_set
+    interrupted, todo = False, None
+    if args.protocol == "dexgraspbench":
+        from synergrasp.sim.dexgraspbench import benchmark_grasp_set
 
+        with progress("validate", len(grasps), quiet=args.quiet or args.json) as bar:
             validated, result = benchmark_grasp_set(grasps, hand, obj, workers=args.workers, progress=bar)
-        else:
-            from synergrasp.sim.validate import validate_grasp_set
+    else:
+        from synergrasp.sim.validate import ValidationInterrupted, resumable_rows, validate_grasp_set, with_verdicts
 
-            validated, result = validate_grasp_set(grasps, hand, obj, options=options, workers=args.workers,
-                                                   progress=bar)
+        todo = resumable_rows(grasps, hand, options)  # an interrupted run's file: the rows it did not reach
+        rows = grasps if todo is None else grasps.select(todo)
+        with progress("validate", len(rows), quiet=args.quiet or args.json) as bar:
+            try:
+                validated, result = validate_grasp_set(rows, hand, obj, options=options, workers=args.workers,
+                                                       progress=bar)
+            except ValidationInterrupted as stop:
+                (validated, result), interrupted = stop.partial, True
+        if todo is not None:
+            validated = with_verdicts(grasps, todo, validated)
     destination = args.out or args.file
     write_grasps(destination, validated)
-    succeeded = int(result.success.sum())
+    from synergrasp.sim.validate import TESTED_COLUMN
+
+    tested = np.asarray(validated.extra.get(TESTED_COLUMN, np.ones(len(validated), dtype=bool)), dtype=bool)
+    succeeded, count = int(validated.success.sum()), int(tested.sum())
     summary = {
         "file": str(destination),
-        "grasps": len(result),
+        "grasps": len(validated),
+        "tested": count,
         "succeeded": succeeded,
-        "failed": len(result) - succeeded,
-        "success_rate": float(np.mean(result.success)) if len(result) else float("nan"),
+        "failed": count - succeeded,
+        "success_rate": succeeded / count if count else float("nan"),
         "grasps_per_second": len(result) / result.seconds if result.seconds > 0 else None,
     }
     if args.json:
         print_json(summary)
     else:
-        rate = "n/a" if not len(result) else f"{np.mean(result.success):.3f}"
-        print(f"success_rate {rate} ({succeeded} of {len(result)} grasps held)")
+        rate = "n/a" if not count else f"{succeeded / count:.3f}"
+        resumed = f"; {len(todo)} tested now" if todo is not None else ""
+        print(f"success_rate {rate} ({succeeded} of {count} grasps held{resumed})")
         print(f"wrote {destination}")
+    if interrupted:
+        from synergrasp.cli.main import EXIT_INTERRUPTED
+
+        print(f"synergrasp validate: interrupted; kept the verdicts of {count} of {len(validated)} grasps "
+              f"(run it again on {destination} for the others)", file=sys.stderr)
+        return EXIT_INTERRUPTED
     return 0

@@ -21,6 +21,9 @@ then released, squeezed and let settle in the hand; the Barrett's joints are the
 back-drivable).
 
 One compiled model per process; ``mj_resetData`` between grasps; ``workers`` > 1 splits the grasps over processes.
+Ctrl-C (or SIGTERM) raises :class:`ValidationInterrupted` with the verdicts of the grasps finished; a grasp set
+written from them marks the rows tested (:data:`TESTED_COLUMN`), and :func:`resumable_rows` gives the others to a
+second run of the same settings.
 """
 
 from __future__ import annotations
@@ -43,6 +46,23 @@ from synergrasp.sim.options import ValidationOptions
 from synergrasp.sim.scene import PhysicsScene, contacts_between, physics_scene
 from synergrasp.spatial import rotation_angle
 
+TESTED_COLUMN = PHYSICS_PREFIX + "tested"
+"""The extra column of an interrupted validation's grasp set: which rows it tested (the others' ``success`` is
+False without a test); a validation run again on the set tests only the others (:func:`resumable_rows`)."""
+INTERRUPTED_ATTR = PHYSICS_PREFIX + "interrupted"
+"""The attribute that says a grasp set's physics verdicts are those of an interrupted validation."""
+
+
+class ValidationInterrupted(KeyboardInterrupt):
+    """Ctrl-C (or SIGTERM) during a validation: ``partial`` is what the interrupted function would have returned,
+    with the verdicts of the grasps finished (``ValidationResult.tested``); the others are untested. A caller that
+    does not look for it sees the KeyboardInterrupt it is."""
+
+    def __init__(self, partial: object):
+        super().__init__()
+        self.partial = partial
+
+
 GRAVITY_DIRECTIONS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
 """(6, 3) unit directions of the gravity test, in the object frame: +x, -x, +y, -y, +z, -z."""
 
@@ -64,6 +84,8 @@ class ValidationResult:
         switched: (N, nswitch) bool, which TorqueSwitch clutches released.
         object_position: (N, 3) object origin after closing, in the initial object frame [m].
         object_rotation: (N, 3, 3) object orientation after closing, in the initial object frame.
+        tested: (N,) bool, the grasps tested: all but those an interrupted run did not reach
+            (:class:`ValidationInterrupted`; their verdict False, their measures NaN).
         seconds: wall-clock time of the whole validation [s].
     """
 
@@ -77,6 +99,7 @@ class ValidationResult:
     switched: np.ndarray
     object_position: np.ndarray
     object_rotation: np.ndarray
+    tested: np.ndarray
     seconds: float = 0.0
 
     def __len__(self) -> int:
@@ -293,30 +316,40 @@ def validate_grasps(
     bounds = [(i, min(i + chunk, total)) for i in range(0, total, chunk)]
     tested = 0
 
+    finished: dict[int, dict[str, np.ndarray]] = {}
+
     def count(index: int, part: dict[str, np.ndarray]) -> None:
         nonlocal tested
+        finished[index] = part
         tested += len(part["held"])
         if progress is not None:
             progress(tested, total)
 
-    parts = run_tasks(_run_rows, [(position[low:high], rotation[low:high], joints[low:high]) for low, high in bounds],
-                      workers=workers, setup=GraspTester, setup_args=(hand, obj, options), on_result=count)
-    nswitch = len(hand.clutch_couplings)
-    merged = {
-        name: np.concatenate([part[name] for part in parts]) if parts else np.zeros((0, *shape), dtype=dtype)
-        for name, shape, dtype in (
-            ("held", (1 if options.test == "lift" else len(GRAVITY_DIRECTIONS),), bool),
-            ("translation_error", (), float), ("rotation_error", (), float), ("start_penetration", (), float),
-            ("joints", (hand.nj,), float), ("switched", (nswitch,), bool),
-            ("object_position", (3,), float), ("object_rotation", (3, 3), float),
-        )
-    }
-    return ValidationResult(
-        success=merged["held"].all(axis=1),
+    interrupted = False
+    try:
+        run_tasks(_run_rows, [(position[low:high], rotation[low:high], joints[low:high]) for low, high in bounds],
+                  workers=workers, setup=GraspTester, setup_args=(hand, obj, options), on_result=count)
+    except KeyboardInterrupt:
+        interrupted = True
+    columns = {"held": ((1 if options.test == "lift" else len(GRAVITY_DIRECTIONS),), False),
+               "translation_error": ((), np.nan), "rotation_error": ((), np.nan), "start_penetration": ((), np.nan),
+               "joints": ((hand.nj,), np.nan), "switched": ((len(hand.clutch_couplings),), False),
+               "object_position": ((3,), np.nan), "object_rotation": ((3, 3), np.nan)}
+    merged = {name: np.concatenate([finished[i][name] if i in finished else np.full((high - low, *shape), fill)
+                                    for i, (low, high) in enumerate(bounds)])
+              if bounds else np.full((0, *shape), fill) for name, (shape, fill) in columns.items()}
+    done = np.concatenate([np.full(high - low, i in finished) for i, (low, high) in enumerate(bounds)]) \
+        if bounds else np.zeros(0, dtype=bool)
+    result = ValidationResult(
+        success=merged["held"].all(axis=1) & done,
         closing_shift=np.linalg.norm(merged["object_position"], axis=1),
+        tested=done,
         seconds=time.perf_counter() - start,
         **merged,
     )
+    if interrupted:
+        raise ValidationInterrupted(result)
+    return result
 
 
 def check_joint_names(grasps: GraspSet, hand: RobotModel) -> None:
@@ -335,35 +368,10 @@ def without_physics(grasps: GraspSet) -> GraspSet:
                    extra={k: v for k, v in grasps.extra.items() if not k.startswith(PHYSICS_PREFIX)})
 
 
-def validate_grasp_set(grasps: GraspSet, hand: RobotModel, obj: GraspObject, *,
-                       options: ValidationOptions | None = None, workers: int | None = None,
-                       progress: Callable[[int, int], None] | None = None) -> tuple[GraspSet, ValidationResult]:
-    """Validate every row of a grasp set; return the set with its ``success`` column (replaced) and the result.
-
-    The physics settings are recorded in the set's attrs (``sim_friction``, ``sim_density`` or ``sim_mass``,
-    ``sim_condim``, ``sim_gravity``, ``sim_test_time``, ``sim_max_translation``, ``sim_max_rotation``,
-    ``sim_max_start_penetration``, ``sim_noslip_iterations``, ``sim_hold_object``, ``sim_squeeze_held``,
-    ``sim_retreat``, ``sim_opening``, ``sim_lock``).
-    """
-    return validate_grasp_sets([grasps], hand, obj, options=options, workers=workers, progress=progress)[0]
-
-
-def validate_grasp_sets(sets: Sequence[GraspSet], hand: RobotModel, obj: GraspObject, *,
-                        options: ValidationOptions | None = None, workers: int | None = None,
-                        progress: Callable[[int, int], None] | None = None
-                        ) -> list[tuple[GraspSet, ValidationResult]]:
-    """:func:`validate_grasp_set` of several sets of one hand on one object in one run of the worker processes
-    (each compiles the scene once for all of them); ``progress(done, total)`` counts the grasps of every set.
-    The results' ``seconds`` is the whole run's."""
-    options = options or ValidationOptions()
-    for grasps in sets:
-        check_joint_names(grasps, hand)
-    if not sets:
-        return []
-    result = validate_grasps(hand, obj, np.concatenate([g.position for g in sets]),
-                             np.concatenate([g.rotation for g in sets]), np.concatenate([g.joints for g in sets]),
-                             options=options, workers=workers, progress=progress)
-    attrs = {
+def physics_attrs(hand: RobotModel, options: ValidationOptions) -> dict[str, object]:
+    """The attributes a validation of ``hand``'s grasps with ``options`` records in the grasp set (see
+    :func:`validate_grasp_set`)."""
+    return {
         "sim_protocol": "lift" if options.test == "lift" else "synergrasp",
         "sim_friction": options.friction,
         "sim_condim": options.condim,
@@ -382,6 +390,73 @@ def validate_grasp_sets(sets: Sequence[GraspSet], hand: RobotModel, obj: GraspOb
         "sim_mass" if options.mass is not None else "sim_density":
             options.mass if options.mass is not None else options.density,
     }
+
+
+def resumable_rows(grasps: GraspSet, hand: RobotModel, options: ValidationOptions) -> np.ndarray | None:
+    """The rows of ``grasps`` an interrupted validation with these settings did not test (``TESTED_COLUMN``), or
+    None when its verdicts are not those of an interrupted validation of the same settings (every row is tested)."""
+    tested = grasps.extra.get(TESTED_COLUMN)
+    if not grasps.attrs.get(INTERRUPTED_ATTR) or tested is None or grasps.success is None:
+        return None
+    now = physics_attrs(hand, options)
+    before = {key: value for key, value in grasps.attrs.items() if key.startswith(PHYSICS_PREFIX)
+              and key != INTERRUPTED_ATTR}
+    same = set(before) == set(now) and all(np.all(np.asarray(before[key]) == np.asarray(value))
+                                           for key, value in now.items())
+    return np.flatnonzero(~np.asarray(tested, dtype=bool)) if same else None
+
+
+def with_verdicts(grasps: GraspSet, rows: np.ndarray, validated: GraspSet) -> GraspSet:
+    """``grasps`` (an interrupted validation's set) with the verdicts ``validated`` gives its ``rows``: those
+    rows tested now where ``validated`` tested them, the ``TESTED_COLUMN`` and ``INTERRUPTED_ATTR`` dropped once
+    every row is."""
+    success = np.array(grasps.success, dtype=bool)
+    tested = np.array(grasps.extra[TESTED_COLUMN], dtype=bool)
+    now = np.asarray(validated.extra.get(TESTED_COLUMN, np.ones(len(rows), dtype=bool)), dtype=bool)
+    success[rows], tested[rows] = validated.success, now
+    extra = {key: value for key, value in grasps.extra.items() if key != TESTED_COLUMN}
+    if not tested.all():
+        extra[TESTED_COLUMN] = tested
+    return replace(grasps, success=success, extra=extra,
+                   attrs={**validated.attrs, INTERRUPTED_ATTR: bool(not tested.all())})
+
+
+def validate_grasp_set(grasps: GraspSet, hand: RobotModel, obj: GraspObject, *,
+                       options: ValidationOptions | None = None, workers: int | None = None,
+                       progress: Callable[[int, int], None] | None = None) -> tuple[GraspSet, ValidationResult]:
+    """Validate every row of a grasp set; return the set with its ``success`` column (replaced) and the result.
+
+    The physics settings are recorded in the set's attrs (``sim_friction``, ``sim_density`` or ``sim_mass``,
+    ``sim_condim``, ``sim_gravity``, ``sim_test_time``, ``sim_max_translation``, ``sim_max_rotation``,
+    ``sim_max_start_penetration``, ``sim_noslip_iterations``, ``sim_hold_object``, ``sim_squeeze_held``,
+    ``sim_retreat``, ``sim_opening``, ``sim_lock``).
+    """
+    try:
+        return validate_grasp_sets([grasps], hand, obj, options=options, workers=workers, progress=progress)[0]
+    except ValidationInterrupted as stop:
+        raise ValidationInterrupted(stop.partial[0]) from None
+
+
+def validate_grasp_sets(sets: Sequence[GraspSet], hand: RobotModel, obj: GraspObject, *,
+                        options: ValidationOptions | None = None, workers: int | None = None,
+                        progress: Callable[[int, int], None] | None = None
+                        ) -> list[tuple[GraspSet, ValidationResult]]:
+    """:func:`validate_grasp_set` of several sets of one hand on one object in one run of the worker processes
+    (each compiles the scene once for all of them); ``progress(done, total)`` counts the grasps of every set.
+    The results' ``seconds`` is the whole run's."""
+    options = options or ValidationOptions()
+    for grasps in sets:
+        check_joint_names(grasps, hand)
+    if not sets:
+        return []
+    interrupted = False
+    try:
+        result = validate_grasps(hand, obj, np.concatenate([g.position for g in sets]),
+                                 np.concatenate([g.rotation for g in sets]), np.concatenate([g.joints for g in sets]),
+                                 options=options, workers=workers, progress=progress)
+    except ValidationInterrupted as stop:
+        result, interrupted = stop.partial, True
+    attrs = physics_attrs(hand, options)
     out, low = [], 0
     for grasps in sets:
         rows = slice(low, low + len(grasps))
@@ -389,5 +464,9 @@ def validate_grasp_sets(sets: Sequence[GraspSet], hand: RobotModel, obj: GraspOb
         part = ValidationResult(**{f.name: getattr(result, f.name)[rows] for f in fields(ValidationResult)
                                    if f.name != "seconds"}, seconds=result.seconds)
         fresh = without_physics(grasps)
-        out.append((replace(fresh, success=part.success, attrs={**fresh.attrs, **attrs}), part))
+        extra = {**fresh.extra, TESTED_COLUMN: part.tested} if interrupted else fresh.extra
+        out.append((replace(fresh, success=part.success, extra=extra,
+                            attrs={**fresh.attrs, **attrs, INTERRUPTED_ATTR: interrupted}), part))
+    if interrupted:
+        raise ValidationInterrupted(out)
     return out
