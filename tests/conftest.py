@@ -20,3 +20,29 @@ _SLOW = [HealthCheck.too_slow, HealthCheck.function_scoped_fixture, HealthCheck.
 settings.register_profile("ci", max_examples=20, deadline=None, derandomize=True, suppress_health_check=_SLOW)
 settings.register_profile("long", max_examples=1000, deadline=None, suppress_health_check=_SLOW)
 settings.load_profile("ci")
+
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture
+def ctrl_c_after(monkeypatch):
+    """``ctrl_c_after(n)``: from now on a command's progress bar raises KeyboardInterrupt once it shows ``n`` done,
+    as Ctrl-C pressed then would; ``ctrl_c_after(None)`` takes that back."""
+    from synergrasp.progress import Progress
+
+    original = Progress.set
+
+    def arm(count: int | None) -> None:
+        if count is None:
+            monkeypatch.setattr(Progress, "set", original)
+            return
+
+        def interrupting(self, done):
+            original(self, done)
+            if done >= count:
+                raise KeyboardInterrupt
+
+        monkeypatch.setattr(Progress, "set", interrupting)
+
+    return arm

@@ -6,23 +6,15 @@ import numpy as np
 
 import synergrasp.generate.engine as engine
 from synergrasp.cli import main
-from synergrasp.progress import Progress
 from synergrasp.grasp.contacts import evaluate_grasps
 from synergrasp.io import read_grasps
 from synergrasp.objects import get_object
 from synergrasp.robots import load_robot
 
 
-def test_interrupted_generation_keeps_the_finished_chunks(tmp_path, monkeypatch, capsys):
+def test_interrupted_generation_keeps_the_finished_chunks(tmp_path, monkeypatch, capsys, ctrl_c_after):
     monkeypatch.setattr(engine, "CHUNK_SIZE", 4)
-    original = Progress.set
-
-    def interrupt_after_first_chunk(self, done):
-        original(self, done)
-        if done >= 4:
-            raise KeyboardInterrupt
-
-    monkeypatch.setattr(Progress, "set", interrupt_after_first_chunk)
+    ctrl_c_after(4)  # the first chunk
     out = tmp_path / "grasps.h5"
     code = main(["generate", "--hand", "barrett", "--object", "sphere:diameter=0.08", "--positions", "1",
                  "--orientations", "12", "--restarts", "0", "--workers", "1", "--quiet", "--out", str(out)])

@@ -57,10 +57,9 @@ def test_validate_json_into_a_copy_leaves_the_input_unchanged(tmp_path, capsys, 
 
 def test_an_interrupted_validation_keeps_its_verdicts_and_a_second_run_tests_only_the_rest(tmp_path, capsys,
                                                                                              grasp_file_rows,
-                                                                                             monkeypatch):
+                                                                                             ctrl_c_after):
     """Ctrl-C after the first task of 4 grasps: the file keeps their verdicts (the others untested, marked), exit
     130; run again, only the 5 others are tested, and the file equals an uninterrupted validation's."""
-    from synergrasp.progress import Progress
     from synergrasp.sim.validate import INTERRUPTED_ATTR, TESTED_COLUMN
 
     rows = grasp_file_rows.select([0, 1, 2, 0, 1, 2, 0, 1, 2])
@@ -69,21 +68,14 @@ def test_an_interrupted_validation_keeps_its_verdicts_and_a_second_run_tests_onl
     write_grasps(path, rows)
     assert main(["validate", str(whole), "--workers", "1", "--quiet"]) == 0
     expected = read_grasps(whole)
-    original = Progress.set
-
-    def interrupt_after_the_first_task(self, done):
-        original(self, done)
-        if done >= 4:
-            raise KeyboardInterrupt
-
-    monkeypatch.setattr(Progress, "set", interrupt_after_the_first_task)
+    ctrl_c_after(4)  # the first task's 4 grasps
     capsys.readouterr()
     assert main(["validate", str(path), "--workers", "1", "--quiet"]) == 130
     assert "interrupted; kept the verdicts of 4 of 9 grasps" in capsys.readouterr().err
     kept = read_grasps(path)
     assert kept.extra[TESTED_COLUMN].tolist() == [True] * 4 + [False] * 5 and kept.attrs[INTERRUPTED_ATTR]
     assert kept.success.tolist() == expected.success[:4].tolist() + [False] * 5
-    monkeypatch.setattr(Progress, "set", original)
+    ctrl_c_after(None)
     assert main(["validate", str(path), "--workers", "1", "--quiet"]) == 0
     assert "5 tested now" in capsys.readouterr().out
     resumed = read_grasps(path)

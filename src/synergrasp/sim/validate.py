@@ -314,16 +314,15 @@ def validate_grasps(
     total = len(position)
     start = time.perf_counter()
     bounds = [(i, min(i + chunk, total)) for i in range(0, total, chunk)]
-    tested = 0
-
+    progressed = 0
     finished: dict[int, dict[str, np.ndarray]] = {}
 
     def count(index: int, part: dict[str, np.ndarray]) -> None:
-        nonlocal tested
+        nonlocal progressed
         finished[index] = part
-        tested += len(part["held"])
+        progressed += len(part["held"])
         if progress is not None:
-            progress(tested, total)
+            progress(progressed, total)
 
     interrupted = False
     try:
@@ -338,12 +337,12 @@ def validate_grasps(
     merged = {name: np.concatenate([finished[i][name] if i in finished else np.full((high - low, *shape), fill)
                                     for i, (low, high) in enumerate(bounds)])
               if bounds else np.full((0, *shape), fill) for name, (shape, fill) in columns.items()}
-    done = np.concatenate([np.full(high - low, i in finished) for i, (low, high) in enumerate(bounds)]) \
+    tested = np.concatenate([np.full(high - low, i in finished) for i, (low, high) in enumerate(bounds)]) \
         if bounds else np.zeros(0, dtype=bool)
     result = ValidationResult(
-        success=merged["held"].all(axis=1) & done,
+        success=merged["held"].all(axis=1) & tested,
         closing_shift=np.linalg.norm(merged["object_position"], axis=1),
-        tested=done,
+        tested=tested,
         seconds=time.perf_counter() - start,
         **merged,
     )
