@@ -60,7 +60,7 @@ def test_an_interrupted_validation_keeps_its_verdicts_and_a_second_run_tests_onl
                                                                                              ctrl_c_after):
     """Ctrl-C after the first task of 4 grasps: the file keeps their verdicts (the others untested, marked), exit
     130; run again, only the 5 others are tested, and the file equals an uninterrupted validation's."""
-    from synergrasp.sim.validate import INTERRUPTED_ATTR, TESTED_COLUMN
+    from synergrasp.grasp.record import INTERRUPTED_ATTR, TESTED_COLUMN
 
     rows = grasp_file_rows.select([0, 1, 2, 0, 1, 2, 0, 1, 2])
     whole, path = tmp_path / "whole.h5", tmp_path / "g.h5"
@@ -75,6 +75,8 @@ def test_an_interrupted_validation_keeps_its_verdicts_and_a_second_run_tests_onl
     kept = read_grasps(path)
     assert kept.extra[TESTED_COLUMN].tolist() == [True] * 4 + [False] * 5 and kept.attrs[INTERRUPTED_ATTR]
     assert kept.success.tolist() == expected.success[:4].tolist() + [False] * 5
+    assert main(["learn", str(path), "--rows", "held", "--out", str(tmp_path / "model.h5")]) == 2
+    assert "an interrupted validation (4 of 9 grasps tested)" in capsys.readouterr().err  # not its partial verdicts
     ctrl_c_after(None)
     assert main(["validate", str(path), "--workers", "1", "--quiet"]) == 0
     assert "5 tested now" in capsys.readouterr().out

@@ -127,7 +127,7 @@ def run_validate(args: argparse.Namespace) -> int:
             validated = with_verdicts(grasps, todo, validated)
     destination = args.out or args.file
     write_grasps(destination, validated)
-    from synergrasp.sim.validate import TESTED_COLUMN
+    from synergrasp.grasp.record import TESTED_COLUMN
 
     tested = np.asarray(validated.extra.get(TESTED_COLUMN, np.ones(len(validated), dtype=bool)), dtype=bool)
     succeeded, count = int(validated.success.sum()), int(tested.sum())

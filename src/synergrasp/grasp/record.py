@@ -53,6 +53,12 @@ _COLUMN_SPECS: dict[str, tuple[str, tuple[object, ...]]] = {
 PHYSICS_PREFIX = "sim_"
 """Prefix of the file attributes and extra columns a physics test writes (replaced by the next test's); an
 infinity in such a column is a measure that does not apply (a grasp the test did not run)."""
+TESTED_COLUMN = PHYSICS_PREFIX + "tested"
+"""The extra column of an interrupted validation's grasp set: which rows it tested (the others' ``success`` is
+False without a test); a validation run again on the set tests only the others
+(:func:`synergrasp.sim.validate.resumable_rows`)."""
+INTERRUPTED_ATTR = PHYSICS_PREFIX + "interrupted"
+"""The attribute that says a grasp set's physics verdicts are those of an interrupted validation."""
 _FINITE_COLUMNS = ("position", "rotation", "joints", "epsilon", "volume", "penetration", "synergies", "init_position",
                    "init_rotation", "log_likelihood", *POSTURE_COLUMNS)
 _ROTATION_COLUMNS = ("rotation", "init_rotation", "pregrasp_rotation", "squeeze_rotation")

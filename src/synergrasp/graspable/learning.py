@@ -7,9 +7,11 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from synergrasp._validation import check_choice, check_int
 from synergrasp.errors import InvalidParameterError
-from synergrasp.grasp.record import GraspSet
+from synergrasp.grasp.record import INTERRUPTED_ATTR, TESTED_COLUMN, GraspSet
 from synergrasp.graspable.model import METHODS, SYNERGY_METHOD, GMRGraspModel, GraspModel, SynergyGraspModel
 from synergrasp.graspable.paper import DEFAULT_COMPONENT_RANGE, PAPER_SYNERGIES, TRAINING_ROWS
 from synergrasp.graspable.space import CRITERIA, SEARCHES, GraspableSpace
@@ -24,6 +26,11 @@ def training_rows(grasps: GraspSet, rows: str = "feasible") -> GraspSet:
     if rows == "held" and grasps.success is None:
         raise InvalidParameterError("The grasp set must have physics verdicts (run synergrasp validate) to learn from "
                                     "its held rows. Got a set without a 'success' column instead.")
+    if rows == "held" and grasps.attrs.get(INTERRUPTED_ATTR):
+        tested = int(np.count_nonzero(grasps.extra.get(TESTED_COLUMN, np.zeros(0, dtype=bool))))
+        raise InvalidParameterError(f"The grasp set's physics verdicts are those of an interrupted validation ({tested} "
+                                    f"of {len(grasps)} grasps tested): run synergrasp validate on it again to test "
+                                    "the rest before learning from its held rows.")
     mask = {"feasible": grasps.feasible, "held": grasps.success}.get(rows, slice(None))
     chosen = grasps.select(mask)
     if len(chosen) == 0:

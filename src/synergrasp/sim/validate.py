@@ -37,7 +37,7 @@ import numpy as np
 
 from synergrasp._validation import as_grasp_batch, check_int
 from synergrasp.errors import InvalidParameterError
-from synergrasp.grasp.record import PHYSICS_PREFIX, GraspSet
+from synergrasp.grasp.record import INTERRUPTED_ATTR, PHYSICS_PREFIX, TESTED_COLUMN, GraspSet
 from synergrasp.objects.base import GraspObject
 from synergrasp.parallel import run_tasks
 from synergrasp.robots.model import RobotModel
@@ -45,13 +45,6 @@ from synergrasp.sim.execute import Execution, execute_grasp
 from synergrasp.sim.options import ValidationOptions
 from synergrasp.sim.scene import PhysicsScene, contacts_between, physics_scene
 from synergrasp.spatial import rotation_angle
-
-TESTED_COLUMN = PHYSICS_PREFIX + "tested"
-"""The extra column of an interrupted validation's grasp set: which rows it tested (the others' ``success`` is
-False without a test); a validation run again on the set tests only the others (:func:`resumable_rows`)."""
-INTERRUPTED_ATTR = PHYSICS_PREFIX + "interrupted"
-"""The attribute that says a grasp set's physics verdicts are those of an interrupted validation."""
-
 
 class ValidationInterrupted(KeyboardInterrupt):
     """Ctrl-C (or SIGTERM) during a validation: ``partial`` is what the interrupted function would have returned,
