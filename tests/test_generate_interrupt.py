@@ -30,6 +30,33 @@ def test_interrupted_generation_keeps_the_finished_chunks(tmp_path, monkeypatch,
     assert [p.name for p in tmp_path.iterdir()] == ["grasps.h5"]  # no temporary file left
 
 
+def test_generate_run_again_goes_on_from_the_interrupted_run_and_equals_one_never_interrupted(tmp_path, monkeypatch,
+                                                                                             capsys, ctrl_c_after):
+    """The same command again on the interrupted run's file solves only the chunks it lacks: the file then equals
+    one run never interrupted; other settings (another seed) start anew."""
+    monkeypatch.setattr(engine, "CHUNK_SIZE", 4)
+    out, whole = tmp_path / "grasps.h5", tmp_path / "whole.h5"
+    command = ["generate", "--hand", "barrett", "--object", "sphere:diameter=0.08", "--positions", "1",
+               "--orientations", "12", "--restarts", "0", "--workers", "1", "--quiet"]
+    assert main([*command, "--out", str(whole)]) == 0
+    ctrl_c_after(4)
+    assert main([*command, "--out", str(out)]) == 130
+    ctrl_c_after(None)
+    capsys.readouterr()
+    assert main([*command, "--out", str(out)]) == 0
+    assert "going on from the 4 trials of the interrupted run" in capsys.readouterr().err
+    resumed, expected = read_grasps(out), read_grasps(whole)
+    for column in ("position", "rotation", "joints", "feasible", "epsilon"):
+        np.testing.assert_array_equal(getattr(resumed, column), getattr(expected, column), err_msg=column)
+    assert resumed.attrs["complete"] and not resumed.attrs["interrupted"]
+    ctrl_c_after(4)
+    assert main([*command, "--out", str(out)]) == 130
+    ctrl_c_after(None)
+    capsys.readouterr()
+    assert main([*command, "--seed", "1", "--out", str(out)]) == 0
+    assert "going on" not in capsys.readouterr().err and len(read_grasps(out)) == 12
+
+
 def test_a_terminated_generation_keeps_the_finished_chunks(tmp_path):
     """SIGTERM (kill, timeout, a scheduler's time limit) ends a run as Ctrl-C does: sent once the first of three
     chunks has finished, the file holds the finished chunks' trials, marked incomplete, and the exit code is 130."""

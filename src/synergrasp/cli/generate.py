@@ -17,7 +17,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="generate a grasp dataset by optimization (paper 2, section II)",
         description="Run positions x orientations optimization trials of the hand on the object, check every result "
         "exactly (penetration, contacts, Ferrari-Canny epsilon) and write the grasp file. Ctrl-C keeps the trials "
-        "that finished.",
+        "that finished, and the same command again goes on from them.",
     )
     parser.add_argument("--hand", default="barrett",
                         help="built-in hand, MJCF path or menagerie:NAME[/ENTRY] (default barrett)")
@@ -47,6 +47,10 @@ def run(args: argparse.Namespace) -> int:
     obj = get_object(args.object)
     for repair in getattr(obj, "repairs", ()):  # a scan's mesh: say what was done to it
         print(f"synergrasp generate: note: {args.object}: {repair}", file=sys.stderr)
+    resume = _interrupted_run(args)
+    if resume is not None:
+        print(f"synergrasp generate: going on from the {len(resume)} trials of the interrupted run in {args.out}",
+              file=sys.stderr)
     writer: GraspWriter | None = None
 
     def checkpoint(chunk) -> None:  # keeps the finished trials on disk while the run goes on
@@ -54,13 +58,16 @@ def run(args: argparse.Namespace) -> int:
         if writer is None:
             writer = GraspWriter(args.out, hand=chunk.hand, object=chunk.object, joint_names=chunk.joint_names,
                                  attrs=chunk.attrs, checkpoint_interval=10.0)
+            if resume is not None:
+                writer.append(resume)
         writer.append(chunk)
 
     total = args.positions * args.orientations
     with progress("generate", total, quiet=args.quiet) as bar:
         grasps = generate_grasps(hand, obj, positions=args.positions, orientations=args.orientations, seed=args.seed,
                                  restarts=args.restarts, workers=args.workers, progress=bar,
-                                 checkpoint=checkpoint, hand_name=args.hand, object_name=args.object)
+                                 checkpoint=checkpoint, hand_name=args.hand, object_name=args.object,
+                                 resume=resume)
     interrupted = bool(grasps.attrs.get("interrupted", False))
     write_grasps(args.out, grasps, {"complete": not interrupted})  # the whole set, in trial order
     feasible = int(grasps.feasible.sum())
@@ -69,3 +76,39 @@ def run(args: argparse.Namespace) -> int:
         print(f"synergrasp generate: interrupted; kept the {len(grasps)} finished trials", file=sys.stderr)
         return EXIT_INTERRUPTED
     return 0
+
+
+def _interrupted_run(args: argparse.Namespace):
+    """The trials an interrupted ``generate`` of the same hand, object and settings left in ``--out`` (its file marked
+    incomplete), for this run to go on from; None otherwise: the run starts anew and replaces the file."""
+    from pathlib import Path
+
+    import numpy as np
+
+    from synergrasp.errors import SynergraspError
+    from synergrasp.generate.engine import DEFAULT_ITERATIONS, TRIAL_COLUMN, run_attrs
+    from synergrasp.grasp.contacts import Tolerances
+    from synergrasp.io import read_grasps
+    from synergrasp.io.paths import resolved_spec, stored_spec
+
+    path = Path(args.out)
+    if not path.is_file():
+        return None
+    try:
+        kept = read_grasps(path)
+    except (SynergraspError, OSError):
+        return None
+    folder = path.parent
+
+    def same(spec: str, label: str) -> bool:  # as the file would store it and read it back
+        return resolved_spec(stored_spec(spec, folder), folder) == label
+
+    settings = run_attrs(Tolerances(), seed=args.seed, positions=args.positions, orientations=args.orientations,
+                         iterations=DEFAULT_ITERATIONS, restarts=args.restarts)
+    if (kept.attrs.get("complete", True) or TRIAL_COLUMN not in kept.extra or not same(args.hand, kept.hand)
+            or not same(args.object, kept.object)):
+        return None
+    if any(name not in kept.attrs or not np.array_equal(np.asarray(kept.attrs[name]), np.asarray(value))
+           for name, value in settings.items()):
+        return None
+    return kept

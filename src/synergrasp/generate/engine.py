@@ -139,6 +139,24 @@ def _resumed_chunks(resume: GraspSet | None, chunks: list[np.ndarray], settings:
     return covered, resume.select(np.flatnonzero(np.isin(trial, np.concatenate([chunks[k] for k in covered]))))
 
 
+def run_attrs(tolerances: Tolerances, *, seed: int, positions: int, orientations: int, iterations: int,
+              restarts: int) -> dict[str, object]:
+    """The attributes a run of :func:`generate_grasps` with these settings writes, which a run resumed from its
+    rows must share."""
+    return {
+        **tolerances.attrs(),
+        "friction": tolerances.friction,
+        "cone_edges": tolerances.cone_edges,
+        "wrench_space": "L1",
+        "seed": seed,
+        "positions": positions,
+        "orientations": orientations,
+        "iterations_max": iterations,
+        "restarts": restarts,
+        "generator": "synergrasp.generate (approach, close, batched Levenberg-Marquardt polish)",
+    }
+
+
 def generate_grasps(
     hand: RobotModel | str,
     obj: SignedDistanceObject | str,
@@ -200,18 +218,8 @@ def generate_grasps(
     problem = GraspProblem(model, cached, weights=weights or Weights(), tolerances=tolerances)
     trials = make_trials(model, cached, positions, orientations, seed)
     total = len(trials)
-    attrs = {
-        **tolerances.attrs(),
-        "friction": tolerances.friction,
-        "cone_edges": tolerances.cone_edges,
-        "wrench_space": "L1",
-        "seed": seed,
-        "positions": positions,
-        "orientations": orientations,
-        "iterations_max": iterations,
-        "restarts": restarts,
-        "generator": "synergrasp.generate (approach, close, batched Levenberg-Marquardt polish)",
-    }
+    attrs = run_attrs(tolerances, seed=seed, positions=positions, orientations=orientations, iterations=iterations,
+                      restarts=restarts)
     chunked = [np.arange(k * CHUNK_SIZE, min((k + 1) * CHUNK_SIZE, total))
                for k in range(chunk_count(positions, orientations))]
     wanted = set(range(len(chunked))) if chunks is None else {check_int("chunk", k, minimum=0,
