@@ -83,10 +83,8 @@ def _interrupted_run(args: argparse.Namespace):
     incomplete), for this run to go on from; None otherwise: the run starts anew and replaces the file."""
     from pathlib import Path
 
-    import numpy as np
-
     from synergrasp.errors import SynergraspError
-    from synergrasp.generate.engine import DEFAULT_ITERATIONS, TRIAL_COLUMN, run_attrs
+    from synergrasp.generate.engine import DEFAULT_ITERATIONS, TRIAL_COLUMN, differing_settings, run_attrs
     from synergrasp.grasp.contacts import Tolerances
     from synergrasp.io import read_grasps
     from synergrasp.io.paths import resolved_spec, stored_spec
@@ -106,9 +104,6 @@ def _interrupted_run(args: argparse.Namespace):
     settings = run_attrs(Tolerances(), seed=args.seed, positions=args.positions, orientations=args.orientations,
                          iterations=DEFAULT_ITERATIONS, restarts=args.restarts)
     if (kept.attrs.get("complete", True) or TRIAL_COLUMN not in kept.extra or not same(args.hand, kept.hand)
-            or not same(args.object, kept.object)):
-        return None
-    if any(name not in kept.attrs or not np.array_equal(np.asarray(kept.attrs[name]), np.asarray(value))
-           for name, value in settings.items()):
+            or not same(args.object, kept.object) or differing_settings(kept, settings)):
         return None
     return kept

@@ -128,8 +128,7 @@ def _resumed_chunks(resume: GraspSet | None, chunks: list[np.ndarray], settings:
         return set(), None
     if TRIAL_COLUMN not in resume.extra:
         raise InvalidParameterError("The 'resume' rows must carry the 'trial' column of the run that made them.")
-    differing = [name for name, value in settings.items()
-                 if name not in resume.attrs or not np.array_equal(np.asarray(resume.attrs[name]), np.asarray(value))]
+    differing = differing_settings(resume, settings)
     if differing:
         raise InvalidParameterError(f"The 'resume' rows come from a run with other settings ({', '.join(differing)}).")
     trial = np.asarray(resume.extra[TRIAL_COLUMN])
@@ -155,6 +154,12 @@ def run_attrs(tolerances: Tolerances, *, seed: int, positions: int, orientations
         "restarts": restarts,
         "generator": "synergrasp.generate (approach, close, batched Levenberg-Marquardt polish)",
     }
+
+
+def differing_settings(rows: GraspSet, settings: dict[str, object]) -> list[str]:
+    """The names of ``settings`` (:func:`run_attrs`) whose values the attributes of ``rows`` do not share."""
+    return [name for name, value in settings.items()
+            if name not in rows.attrs or not np.array_equal(np.asarray(rows.attrs[name]), np.asarray(value))]
 
 
 def generate_grasps(
