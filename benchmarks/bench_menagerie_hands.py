@@ -77,8 +77,8 @@ def main() -> None:
                 if args.scale > 1:
                     scaled_seconds, scaled_peak = generate(hand, spec, args.positions, args.scale * args.orientations,
                                                            folder / "scaled.h5")
-                    extra = (args.scale - 1) * args.positions * args.orientations
-                    marginal, peak = f"{(scaled_seconds - seconds) / extra:.3f}", max(peak, scaled_peak)
+                    added = (args.scale - 1) * args.positions * args.orientations
+                    marginal, peak = f"{(scaled_seconds - seconds) / added:.3f}", max(peak, scaled_peak)
                 held = []
                 for extra in PROTOCOLS.values():
                     copy = folder / "validated.h5"

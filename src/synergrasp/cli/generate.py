@@ -84,8 +84,9 @@ def _interrupted_run(args: argparse.Namespace):
     from pathlib import Path
 
     from synergrasp.errors import SynergraspError
-    from synergrasp.generate.engine import DEFAULT_ITERATIONS, TRIAL_COLUMN, differing_settings, run_attrs
+    from synergrasp.generate.engine import DEFAULT_ITERATIONS, TRIAL_COLUMN, run_attrs
     from synergrasp.grasp.contacts import Tolerances
+    from synergrasp.grasp.record import differing_attrs
     from synergrasp.io import read_grasps
     from synergrasp.io.paths import resolved_spec, stored_spec
 
@@ -104,6 +105,6 @@ def _interrupted_run(args: argparse.Namespace):
     settings = run_attrs(Tolerances(), seed=args.seed, positions=args.positions, orientations=args.orientations,
                          iterations=DEFAULT_ITERATIONS, restarts=args.restarts)
     if (kept.attrs.get("complete", True) or TRIAL_COLUMN not in kept.extra or not same(args.hand, kept.hand)
-            or not same(args.object, kept.object) or differing_settings(kept, settings)):
+            or not same(args.object, kept.object) or differing_attrs(kept, settings)):
         return None
     return kept

@@ -29,7 +29,7 @@ from synergrasp.generate.search import BestGrasps
 from synergrasp.generate.solver import DEFAULT_ITERATIONS
 from synergrasp.generate.trials import DEFAULT_ORIENTATIONS, DEFAULT_POSITIONS, Trials, make_trials
 from synergrasp.grasp.contacts import GraspEvaluation, SignedDistanceObject, Tolerances, evaluate_grasps
-from synergrasp.grasp.record import GraspSet
+from synergrasp.grasp.record import GraspSet, differing_attrs
 from synergrasp.parallel import run_tasks
 from synergrasp.robots.model import RobotModel, load_robot
 from synergrasp.sim.dexgraspbench import benchmark_postures
@@ -128,7 +128,7 @@ def _resumed_chunks(resume: GraspSet | None, chunks: list[np.ndarray], settings:
         return set(), None
     if TRIAL_COLUMN not in resume.extra:
         raise InvalidParameterError("The 'resume' rows must carry the 'trial' column of the run that made them.")
-    differing = differing_settings(resume, settings)
+    differing = differing_attrs(resume, settings)
     if differing:
         raise InvalidParameterError(f"The 'resume' rows come from a run with other settings ({', '.join(differing)}).")
     trial = np.asarray(resume.extra[TRIAL_COLUMN])
@@ -154,12 +154,6 @@ def run_attrs(tolerances: Tolerances, *, seed: int, positions: int, orientations
         "restarts": restarts,
         "generator": "synergrasp.generate (approach, close, batched Levenberg-Marquardt polish)",
     }
-
-
-def differing_settings(rows: GraspSet, settings: dict[str, object]) -> list[str]:
-    """The names of ``settings`` (:func:`run_attrs`) whose values the attributes of ``rows`` do not share."""
-    return [name for name, value in settings.items()
-            if name not in rows.attrs or not np.array_equal(np.asarray(rows.attrs[name]), np.asarray(value))]
 
 
 def generate_grasps(

@@ -257,6 +257,13 @@ class GraspSet:
         return replace(self, **standard, extra={name: value[rows] for name, value in self.extra.items()})
 
 
+def differing_attrs(grasps: GraspSet, attrs: Mapping[str, object]) -> list[str]:
+    """The names of ``attrs`` whose values the attributes of ``grasps`` do not share (missing or unequal): where a
+    run resumed from ``grasps`` would differ from the run that made them."""
+    return [name for name, value in attrs.items()
+            if name not in grasps.attrs or not np.array_equal(np.asarray(grasps.attrs[name]), np.asarray(value))]
+
+
 def empty_grasp_set(hand: str, object: str, joint_names: Iterable[str], attrs: Mapping[str, Any] | None = None
                     ) -> GraspSet:
     """A :class:`GraspSet` with zero rows and only the required columns."""

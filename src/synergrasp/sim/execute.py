@@ -17,8 +17,9 @@ One execution, from ``mj_resetData``:
    a finger that meets the object stalls against it and the servo's force limit (the MJCF ``forcerange``) sets the
    grip; a servo too soft to reach its force limit ``closing`` past the contact (kp x ``closing`` < the limit: the
    Shadow Hand's, kp 1 and 0.5 N m / rad for 1 N m) gets its target as far past as it needs
-   (:meth:`~synergrasp.sim.scene.PhysicsScene.saturating_error`). With ``hold_object``, the targets first stop at the grasp's own values for ``close_time`` (the fingers
-   come to rest on the held object, each at its contact), the object is released, and only then do they move on to
+   (:meth:`~synergrasp.sim.scene.PhysicsScene.saturating_error`). With ``hold_object``, the targets first stop at
+   the grasp's own values for ``close_time`` (the fingers come to rest on the held object, each at its contact),
+   the object is released, and only then do they move on to
    ``closing`` past them over ``ramp_fraction`` of ``squeeze_time``: the squeeze builds up on a free object, which
    moves slowly to where the fingers balance. (``squeeze_held``: the squeeze builds up on the held object, which
    is released only for the settle; the servos' whole load on it then lets go at once, which throws many objects

@@ -37,7 +37,7 @@ import numpy as np
 
 from synergrasp._validation import as_grasp_batch, check_int
 from synergrasp.errors import InvalidParameterError
-from synergrasp.grasp.record import INTERRUPTED_ATTR, PHYSICS_PREFIX, TESTED_COLUMN, GraspSet
+from synergrasp.grasp.record import INTERRUPTED_ATTR, PHYSICS_PREFIX, TESTED_COLUMN, GraspSet, differing_attrs
 from synergrasp.objects.base import GraspObject
 from synergrasp.parallel import run_tasks
 from synergrasp.robots.model import RobotModel
@@ -390,12 +390,9 @@ def resumable_rows(grasps: GraspSet, hand: RobotModel, options: ValidationOption
     tested = grasps.extra.get(TESTED_COLUMN)
     if not grasps.attrs.get(INTERRUPTED_ATTR) or tested is None or grasps.success is None:
         return None
-    now = physics_attrs(hand, options)
-    before = {key: value for key, value in grasps.attrs.items() if key.startswith(PHYSICS_PREFIX)
-              and key != INTERRUPTED_ATTR}
-    same = set(before) == set(now) and all(np.all(np.asarray(before[key]) == np.asarray(value))
-                                           for key, value in now.items())
-    return np.flatnonzero(~np.asarray(tested, dtype=bool)) if same else None
+    if differing_attrs(grasps, physics_attrs(hand, options)):  # sim_protocol, sim_mass / sim_density tell the tests
+        return None
+    return np.flatnonzero(~np.asarray(tested, dtype=bool))
 
 
 def with_verdicts(grasps: GraspSet, rows: np.ndarray, validated: GraspSet) -> GraspSet:
