@@ -114,19 +114,31 @@ class GraspProblem:
         return np.stack([g.rotation for g in self.geoms])
 
     @cached_property
-    def geom_probes(self) -> np.ndarray:
-        """(G, P, 3) [m] a few surface points of each geom in its geom frame (corners, edge midpoints, ...).
-
-        Every evaluation of the witness points also looks at these: the signed distance of a non-convex object is
-        not convex, and a witness point can stall in a local minimum while a corner of its geom is deeper.
-        """
+    def _probe_sets(self) -> list[np.ndarray]:
+        """Each geom's probes (n_g, 3) [m] in its geom frame, distinct."""
         sets = []
         for geom in self.geoms:
             spacing = max(2.0 * float(np.max(geom.size)), 1e-3) / PROBE_DIVISIONS
             local = (geom.surface_samples(spacing) - geom.position) @ geom.rotation  # body -> geom frame
             sets.append(np.unique(np.round(local, 12), axis=0))
-        width = max(len(p) for p in sets)
-        return np.stack([np.concatenate([p, np.repeat(p[:1], width - len(p), axis=0)]) for p in sets])
+        return sets
+
+    @cached_property
+    def geom_probes(self) -> np.ndarray:
+        """(G, P, 3) [m] a few surface points of each geom in its geom frame (corners, edge midpoints, ...), padded
+        to the most any geom has by repeating its first (:attr:`probe_mask` tells its own).
+
+        Every evaluation of the witness points also looks at these: the signed distance of a non-convex object is
+        not convex, and a witness point can stall in a local minimum while a corner of its geom is deeper.
+        """
+        width = max(len(p) for p in self._probe_sets)
+        return np.stack([np.concatenate([p, np.repeat(p[:1], width - len(p), axis=0)]) for p in self._probe_sets])
+
+    @cached_property
+    def probe_mask(self) -> np.ndarray:
+        """(G, P) bool: which of :attr:`geom_probes` are the geom's own, not padding."""
+        counts = np.array([len(p) for p in self._probe_sets])
+        return np.arange(self.geom_probes.shape[1])[None] < counts[:, None]
 
     @cached_property
     def motion_scale(self) -> np.ndarray:
@@ -265,17 +277,11 @@ def _frames(hand: RobotModel, actuated: np.ndarray) -> _Frames:
     )
 
 
-def _gather(array: np.ndarray, bodies: np.ndarray) -> np.ndarray:
-    """Rows of a per-body array (B, nbody, ...) for bodies (K,) or (B, K): (B, K, ...)."""
-    if bodies.ndim == 1:
-        return array[:, bodies]
-    return array[np.arange(len(array))[:, None], bodies]
-
-
-def _point_jacobian_joints(frames: _Frames, points: np.ndarray, bodies: np.ndarray) -> np.ndarray:
-    """(B, K, 3, na) root-frame Jacobians of points (B, K, 3) [m, root frame] fixed to ``bodies`` (K,) or (B, K)."""
-    lever = points - _gather(frames.body_position, bodies)
-    return _gather(frames.origin_jacobian, bodies) - skew(lever) @ _gather(frames.angular_jacobian, bodies)
+def _point_jacobians(frames: _Frames, rows: np.ndarray, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(..., 3, na) root-frame Jacobians of points (..., 3) [m, root frame] fixed to ``bodies`` in configurations
+    ``rows`` of the batch (int arrays broadcast to the points' leading shape)."""
+    lever = points - frames.body_position[rows, bodies]
+    return frames.origin_jacobian[rows, bodies] - skew(lever) @ frames.angular_jacobian[rows, bodies]
 
 
 def _pose_jacobian(R: np.ndarray, p_root: np.ndarray, J_root: np.ndarray, translate: bool) -> np.ndarray:
@@ -333,7 +339,10 @@ def project_witness(
     obj = problem.obj
     columns = np.arange(len(problem.geoms)) if columns is None else np.asarray(columns)
     probes = problem.geom_probes[columns]  # (G, P, 3)
-    probe_sd = obj.signed_distance(geom_p[:, :, None, :] + probes[None] @ np.swapaxes(geom_R, -1, -2))
+    own = problem.probe_mask[columns]  # (G, P): padding repeats a geom's first probe, so it never wins the argmin
+    probe_x = geom_p[:, :, None, :] + probes[None] @ np.swapaxes(geom_R, -1, -2)
+    probe_sd = np.full(probe_x.shape[:3], np.inf)
+    probe_sd[:, own] = obj.signed_distance(probe_x[:, own])
     best = np.argmin(probe_sd, axis=2)  # (B, G)
     x = geom_p + np.einsum("bgij,bgj->bgi", geom_R, witness)
     sd = obj.signed_distance(x)
@@ -437,7 +446,8 @@ def linearize(
     x = geom_p + np.einsum("bgij,bgj->bgi", geom_R, witness)
     geom_sd, geom_gradient = obj.signed_distance_and_gradient(x)
     x_root = np.einsum("bji,bgj->bgi", rotation, x - position[:, None, :])
-    dx = _pose_jacobian(rotation, x_root, _point_jacobian_joints(frames, x_root, problem.geom_bodies), True)
+    J_root = _point_jacobians(frames, np.arange(len(x_root))[:, None], problem.geom_bodies[None], x_root)
+    dx = _pose_jacobian(rotation, x_root, J_root, True)
     dsd = np.einsum("bgx,bgxv->bgv", geom_gradient, dx)
 
     contact_r = w.contact * np.where(contacting, geom_sd - problem.contact_target, 0.0)
@@ -479,10 +489,13 @@ def _self_collision_rows(problem: GraspProblem, actuated: np.ndarray, frames: _F
     contacts = self_contacts(problem.hand, problem.hand.joints_from_actuated(actuated))
     violation = w.penetration_margin - contacts.distance
     active = violation > 0
-    J1 = _point_jacobian_joints(frames, contacts.point, pairs.bodies[:, 0])
-    J2 = _point_jacobian_joints(frames, contacts.point, pairs.bodies[:, 1])
     jacobian = np.zeros((batch, len(pairs), problem.n_variables))
-    jacobian[..., POSE_DOF:] = -w.penetration * active[..., None] * np.einsum("bpx,bpxa->bpa", contacts.normal, J2 - J1)
+    rows, pair = np.nonzero(active)  # few: most pairs are apart farther than the margin
+    if rows.size:
+        point = contacts.point[rows, pair]
+        J1 = _point_jacobians(frames, rows, pairs.bodies[pair, 0], point)
+        J2 = _point_jacobians(frames, rows, pairs.bodies[pair, 1], point)
+        jacobian[rows, pair, POSE_DOF:] = -w.penetration * np.einsum("kx,kxa->ka", contacts.normal[rows, pair], J2 - J1)
     return w.penetration * np.where(active, violation, 0.0), jacobian
 
 
