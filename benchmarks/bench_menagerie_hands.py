@@ -1,14 +1,21 @@
 """Issue 13, item 6: hands as their makers ship them against the built-in Barrett, in the same run.
 
-For each hand and each of the issue's objects (a 7 cm sphere, a 5 x 20 cm cylinder, a 6 x 6 x 12 cm box), this runs
-``synergrasp generate`` (positions x orientations trials, all cores) and ``synergrasp validate`` once per protocol of
-:data:`PROTOCOLS`, each in its own process, and prints one markdown row: feasible trials, feasible grasps held under
-each protocol, seconds per trial of the generation, and the peak resident memory of any one process (``wait4``'s
-``ru_maxrss``: the command's process or its largest worker). ``--keep DIR`` keeps the grasp files.
+For each hand and each of the issue's objects (a 7 cm sphere, a 5 x 20 cm cylinder, a 6 x 6 x 12 cm box), this
+generates a sample of the trials ``synergrasp generate`` runs by default (``--chunks`` of its 5 positions x 637
+orientations, all cores), validates an evenly spaced sample of the feasible grasps (``--validate``) with ``synergrasp
+validate`` once per protocol of :data:`PROTOCOLS`, each in its own process, and prints one markdown row: feasible
+trials, validated grasps held under each protocol, seconds per trial of the generation, and the peak resident memory
+of any one process (``wait4``'s ``ru_maxrss``: the command's process or its largest worker). ``--keep DIR`` keeps the
+grasp files.
 
-Seconds per trial are given twice: the command's wall time over its trials (process start, the hand's and object's
-set-up included: most of the Barrett's 40 trials), and the marginal cost of a trial at scale, from a second
-``generate`` of ``--scale`` times the trials (``(t_scaled - t) / (n_scaled - n)``; its grasps are not validated).
+The default chunks (0, 5, 10, 15: 640 trials, a fifth of the default run) hold every elevation and roll of the
+default grid and a quarter of its azimuths at each of four aim points. A grid of few orientations is no sample of the
+default one: ``--orientations 10`` makes 2 elevations (+-45 degrees), no approach square to a cylinder's side, and
+its rates differ from the default grid's by up to 40 points (docs/benchmarks.md, "The benchmark's trials").
+
+Seconds per trial are given twice: the generation's wall time over its trials (process start and the hand's and
+object's set-up included), and without the set-up, the wall time of a generation of one trial:
+``(t - t_one) / (n - 1)`` (chunks differ in how hard their trials are, so a run of fewer chunks would not do).
 
     python benchmarks/bench_menagerie_hands.py --hand barrett --hand ../shared/ecosystem/hands/wonik_allegro/right_hand.xml
 """
@@ -26,6 +33,9 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from synergrasp.generate.engine import CHUNK_SIZE
+from synergrasp.generate.trials import DEFAULT_ORIENTATIONS, DEFAULT_POSITIONS
+
 OBJECTS = {"sphere 7 cm": "sphere:diameter=0.07", "cylinder 5 x 20 cm": "cylinder:diameter=0.05,height=0.2",
            "box 6 x 6 x 12 cm": "box:length=0.06,width=0.06,height=0.12"}
 
@@ -34,36 +44,63 @@ PROTOCOLS = {"default": [], "--squeeze-held": ["--squeeze-held"], "--at-grasp --
 """The ``validate`` flags of each protocol column."""
 
 
-def run(arguments: list[str]) -> tuple[float, float]:
-    """Wall time [s] and peak resident memory [MB] of one ``synergrasp`` command (and its waited-for workers)."""
+def run(arguments: list[str], module: bool = True) -> tuple[float, float]:
+    """Wall time [s] and peak resident memory [MB] of one ``synergrasp`` command (and its waited-for workers), or of
+    ``python arguments...`` (``module`` False)."""
     start = time.perf_counter()
-    process = subprocess.Popen([sys.executable, "-m", "synergrasp", *arguments], stdout=subprocess.DEVNULL,
-                               stderr=subprocess.PIPE, text=True)
+    command = [sys.executable, "-m", "synergrasp", *arguments] if module else [sys.executable, *arguments]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     _, status, usage = os.wait4(process.pid, 0)
     seconds = time.perf_counter() - start
     if os.waitstatus_to_exitcode(status) != 0:
-        raise SystemExit(f"synergrasp {' '.join(arguments)} failed: {process.stderr.read().strip()}")
+        raise SystemExit(f"{' '.join(arguments)} failed: {process.stderr.read().strip()}")
     return seconds, usage.ru_maxrss / 1024.0
 
 
-def generate(hand: str, spec: str, positions: int, orientations: int, out: Path) -> tuple[float, float]:
-    """:func:`run` of ``synergrasp generate`` of ``positions x orientations`` trials into ``out``."""
-    return run(["generate", "--hand", hand, "--object", spec, "--positions", str(positions), "--orientations",
-                str(orientations), "--quiet", "--out", str(out)])
+GENERATE = """
+import sys
+from synergrasp.generate import generate_grasps
+from synergrasp.io.grasps import write_grasps
+hand, spec, positions, orientations, chunks, out = sys.argv[1:]
+write_grasps(out, generate_grasps(hand, spec, positions=int(positions), orientations=int(orientations),
+                                  chunks=[int(k) for k in chunks.split(",")], hand_name=hand, object_name=spec))
+"""
+"""What ``synergrasp generate`` runs (the library's :func:`~synergrasp.generate.generate_grasps`), for chunks of its
+trials (the command line solves them all)."""
+
+
+def generate(hand: str, spec: str, positions: int, orientations: int, chunks: list[int], out: Path
+             ) -> tuple[float, float]:
+    """:func:`run` of the generation of ``chunks`` of ``positions x orientations`` trials into ``out``."""
+    return run(["-c", GENERATE, hand, spec, str(positions), str(orientations), ",".join(map(str, chunks)), str(out)],
+               module=False)
+
+
+def validation_sample(grasps: Path, count: int, out: Path) -> None:
+    """Write ``count`` of the feasible grasps of ``grasps``, evenly spaced in trial order (all if fewer), to ``out``."""
+    from synergrasp.io.grasps import read_grasps, write_grasps
+
+    rows = read_grasps(grasps)
+    feasible = np.flatnonzero(rows.feasible)
+    pick = feasible if len(feasible) <= count else feasible[np.round(np.linspace(0, len(feasible) - 1, count))
+                                                            .astype(np.int64)]
+    write_grasps(out, rows.select(pick))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--hand", action="append", required=True, help="hand name or MJCF path (repeat)")
-    parser.add_argument("--positions", type=int, default=4)
-    parser.add_argument("--orientations", type=int, default=10)
+    parser.add_argument("--positions", type=int, default=DEFAULT_POSITIONS)
+    parser.add_argument("--orientations", type=int, default=DEFAULT_ORIENTATIONS)
+    parser.add_argument("--chunks", default="0,5,10,15",
+                        help=f"the chunks ({CHUNK_SIZE} trials each, in trial order) generated (default: 0,5,10,15)")
+    parser.add_argument("--validate", type=int, default=100, help="feasible grasps validated per protocol")
     parser.add_argument("--keep", metavar="DIR", help="keep the grasp files in DIR (default: a temporary folder)")
-    parser.add_argument("--scale", type=int, default=10,
-                        help="the marginal time's run has this many times the trials (1: no such run)")
     args = parser.parse_args()
-    print("| hand | object | feasible | " + " | ".join(f"held of feasible ({name})" for name in PROTOCOLS)
-          + " | s per trial | s per trial at scale | peak MB |")
-    print("| --- | --- | --- | " + " | ".join("---" for _ in PROTOCOLS) + " | --- | --- | --- |")
+    chunks = [int(k) for k in args.chunks.split(",")]
+    print("| hand | object | feasible | " + " | ".join(f"held of validated ({name})" for name in PROTOCOLS)
+          + " | s per trial | set-up s | s per trial less set-up | peak MB |")
+    print("| --- | --- | --- | " + " | ".join("---" for _ in PROTOCOLS) + " | --- | --- | --- | --- |")
     with tempfile.TemporaryDirectory() as temporary:
         folder = Path(args.keep or temporary)
         folder.mkdir(parents=True, exist_ok=True)
@@ -72,25 +109,27 @@ def main() -> None:
             name = (Path(path).parent.name if "/" in path else path) + (f" ({Path(sidecar).stem})" if sidecar else "")
             for label, spec in OBJECTS.items():
                 grasps = folder / f"{name.replace(' ', '_')}_{spec.split(':')[0]}.h5"
-                seconds, peak = generate(hand, spec, args.positions, args.orientations, grasps)
-                marginal = "-"
-                if args.scale > 1:
-                    scaled_seconds, scaled_peak = generate(hand, spec, args.positions, args.scale * args.orientations,
-                                                           folder / "scaled.h5")
-                    added = (args.scale - 1) * args.positions * args.orientations
-                    marginal, peak = f"{(scaled_seconds - seconds) / added:.3f}", max(peak, scaled_peak)
+                seconds, peak = generate(hand, spec, args.positions, args.orientations, chunks, grasps)
+                with h5py.File(grasps) as f:
+                    feasible = f["feasible"][()]
+                # the set-up (process start, the hand's and object's, the workers'): a run of one trial
+                setup_seconds, setup_peak = generate(hand, spec, 1, 1, [0], folder / "one.h5")
+                peak = max(peak, setup_peak)
+                marginal = (seconds - setup_seconds) / (len(feasible) - 1)
+                sample = folder / f"{grasps.stem}_validated.h5"
+                validation_sample(grasps, args.validate, sample)
                 held = []
                 for extra in PROTOCOLS.values():
                     copy = folder / "validated.h5"
-                    _, validate_peak = run(["validate", str(grasps), "--quiet", "--out", str(copy), *extra])
+                    _, validate_peak = run(["validate", str(sample), "--quiet", "--out", str(copy), *extra])
                     peak = max(peak, validate_peak)
                     with h5py.File(copy) as f:
-                        feasible, success = f["feasible"][()], f["success"][()]
-                    held.append(f"{int((feasible & success).sum())}/{int(feasible.sum())}"
-                                f" ({100 * (feasible & success).sum() / max(feasible.sum(), 1):.0f} %)")
+                        success = f["success"][()]
+                    held.append(f"{int(success.sum())}/{len(success)} ({100 * success.mean():.0f} %)")
                 trials = len(feasible)
                 print(f"| {name} | {label} | {int(feasible.sum())}/{trials} ({100 * np.mean(feasible):.0f} %) | "
-                      + " | ".join(held) + f" | {seconds / trials:.2f} | {marginal} | {peak:.0f} |", flush=True)
+                      + " | ".join(held) + f" | {seconds / trials:.3f} | {setup_seconds:.1f} | {marginal:.3f} | "
+                      f"{peak:.0f} |", flush=True)
 
 
 if __name__ == "__main__":
