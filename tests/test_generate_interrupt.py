@@ -33,7 +33,7 @@ def test_interrupted_generation_keeps_the_finished_chunks(tmp_path, monkeypatch,
 def test_generate_run_again_goes_on_from_the_interrupted_run_and_equals_one_never_interrupted(tmp_path, monkeypatch,
                                                                                              capsys, ctrl_c_after):
     """The same command again on the interrupted run's file solves only the chunks it lacks: the file then equals
-    one run never interrupted; other settings (another seed) start anew."""
+    one run never interrupted; other settings (another seed) or other code start anew."""
     monkeypatch.setattr(engine, "CHUNK_SIZE", 4)
     out, whole = tmp_path / "grasps.h5", tmp_path / "whole.h5"
     command = ["generate", "--hand", "barrett", "--object", "sphere:diameter=0.08", "--positions", "1",
@@ -55,6 +55,13 @@ def test_generate_run_again_goes_on_from_the_interrupted_run_and_equals_one_neve
     capsys.readouterr()
     assert main([*command, "--seed", "1", "--out", str(out)]) == 0
     assert "going on" not in capsys.readouterr().err and len(read_grasps(out)) == 12
+    ctrl_c_after(4)
+    assert main([*command, "--out", str(out)]) == 130
+    ctrl_c_after(None)
+    capsys.readouterr()
+    monkeypatch.setattr(engine, "code_version", lambda: "other code")  # the same command, after an upgrade
+    assert main([*command, "--out", str(out)]) == 0
+    assert "going on" not in capsys.readouterr().err and read_grasps(out).attrs["code_version"] == "other code"
 
 
 def test_a_terminated_generation_keeps_the_finished_chunks(tmp_path):

@@ -57,9 +57,10 @@ def test_validate_json_into_a_copy_leaves_the_input_unchanged(tmp_path, capsys, 
 
 def test_an_interrupted_validation_keeps_its_verdicts_and_a_second_run_tests_only_the_rest(tmp_path, capsys,
                                                                                              grasp_file_rows,
-                                                                                             ctrl_c_after):
+                                                                                             ctrl_c_after, monkeypatch):
     """Ctrl-C after the first task of 4 grasps: the file keeps their verdicts (the others untested, marked), exit
-    130; run again, only the 5 others are tested, and the file equals an uninterrupted validation's."""
+    130; run again, only the 5 others are tested, and the file equals an uninterrupted validation's; other settings
+    or other code test every row anew."""
     from synergrasp.grasp.record import INTERRUPTED_ATTR, TESTED_COLUMN
 
     rows = grasp_file_rows.select([0, 1, 2, 0, 1, 2, 0, 1, 2])
@@ -87,6 +88,13 @@ def test_an_interrupted_validation_keeps_its_verdicts_and_a_second_run_tests_onl
         k: v for k, v in expected.attrs.items() if k != INTERRUPTED_ATTR}
     assert main(["validate", str(path), "--workers", "1", "--quiet", "--friction", "0.4"]) == 0  # other settings
     assert "tested now" not in capsys.readouterr().out  # test every row anew
+    ctrl_c_after(4)
+    assert main(["validate", str(path), "--workers", "1", "--quiet"]) == 130
+    ctrl_c_after(None)
+    monkeypatch.setattr("synergrasp.sim.validate.code_version", lambda: "other code")  # after an upgrade
+    capsys.readouterr()
+    assert main(["validate", str(path), "--workers", "1", "--quiet"]) == 0
+    assert "tested now" not in capsys.readouterr().out and read_grasps(path).attrs["sim_code_version"] == "other code"
 
 
 def test_validate_in_place_writes_the_success_column(tmp_path, capsys, grasp_file_rows):

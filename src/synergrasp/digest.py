@@ -5,12 +5,15 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Iterable
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
 DIGEST_LENGTH = 16
 """Hex digits of every digest here."""
+_SOURCE_SUFFIXES = (".py", ".xml", ".toml", ".obj", ".stl")
+"""The package's files :func:`code_version` covers: its code and its models."""
 
 
 def files_digest(paths: Iterable[Path], root: Path | None = None) -> str:
@@ -36,3 +39,12 @@ def model_digest(model: object, *extra: str) -> str:
     for text in extra:
         digest.update(b"\0" + text.encode())
     return digest.hexdigest()[:DIGEST_LENGTH]
+
+
+@lru_cache(maxsize=1)
+def code_version() -> str:
+    """The digest of the package's source and model files: it changes with any edit of the code, so a step or a
+    resumed run made by other code is made anew."""
+    root = Path(__file__).resolve().parent  # the synergrasp package
+    return files_digest(sorted(p for p in root.rglob("*") if p.suffix in _SOURCE_SUFFIXES
+                               and "__pycache__" not in p.parts), root)

@@ -21,6 +21,7 @@ from collections.abc import Callable, Iterable, Sequence
 import numpy as np
 
 from synergrasp._validation import check_fits_in_memory, check_int, check_workers
+from synergrasp.digest import code_version
 from synergrasp.errors import InvalidParameterError
 from synergrasp.generate.closing import approach, open_hand_approach, close
 from synergrasp.generate.problem import GraspProblem, Weights
@@ -153,6 +154,7 @@ def run_attrs(tolerances: Tolerances, *, seed: int, positions: int, orientations
         "iterations_max": iterations,
         "restarts": restarts,
         "generator": "synergrasp.generate (approach, close, batched Levenberg-Marquardt polish)",
+        "code_version": code_version(),
     }
 
 

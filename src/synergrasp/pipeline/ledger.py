@@ -1,7 +1,7 @@
 """The demo's resume: which settings and which code made each file of a run folder.
 
 Every step of a run has a key, a hash of its name, its settings, the keys of the steps whose files it reads and the
-code version (:func:`code_version`). When a step has written its file, the run records that file's key in
+code version (:func:`synergrasp.digest.code_version`). When a step has written its file, the run records that file's key in
 ``RUN/steps.json`` (:class:`Ledger`); a re-run keeps a file only when the key recorded for it is the key the step
 has now. A changed setting therefore changes the key of its step and of every step after it, and those recompute;
 a file of an interrupted or older run (no key recorded) is recomputed too.
@@ -12,24 +12,12 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-from functools import lru_cache
 from pathlib import Path
 
 from synergrasp.atomic import atomic_open
+from synergrasp.digest import code_version
 
 LEDGER_FILE = "steps.json"
-_SOURCE_SUFFIXES = (".py", ".xml", ".toml", ".obj", ".stl")
-
-
-@lru_cache(maxsize=1)
-def code_version() -> str:
-    """A hash (16 hex digits) of the package's source and model files: it changes with any edit of the code."""
-    root = Path(__file__).resolve().parents[1]  # the synergrasp package
-    digest = hashlib.sha256()
-    for path in sorted(p for p in root.rglob("*") if p.suffix in _SOURCE_SUFFIXES and "__pycache__" not in p.parts):
-        digest.update(path.relative_to(root).as_posix().encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
 
 
 def _plain(value: object) -> object:

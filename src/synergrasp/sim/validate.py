@@ -36,6 +36,7 @@ import mujoco
 import numpy as np
 
 from synergrasp._validation import as_grasp_batch, check_int
+from synergrasp.digest import code_version
 from synergrasp.errors import InvalidParameterError
 from synergrasp.grasp.record import INTERRUPTED_ATTR, PHYSICS_PREFIX, TESTED_COLUMN, GraspSet, differing_attrs
 from synergrasp.objects.base import GraspObject
@@ -381,6 +382,7 @@ def physics_attrs(hand: RobotModel, options: ValidationOptions) -> dict[str, obj
         "sim_lock": options.execution.lock if options.execution.lock is not None else not hand.backdrivable,
         "sim_mass" if options.mass is not None else "sim_density":
             options.mass if options.mass is not None else options.density,
+        "sim_code_version": code_version(),
     }
 
 
