@@ -1,9 +1,9 @@
 """The demo's resume: which settings and which code made each file of a run folder.
 
 Every step of a run has a key, a hash of its name, its settings, the keys of the steps whose files it reads and the
-code version (:func:`synergrasp.digest.code_version`). When a step has written its file, the run records that file's key in
-``RUN/steps.json`` (:class:`Ledger`); a re-run keeps a file only when the key recorded for it is the key the step
-has now. A changed setting therefore changes the key of its step and of every step after it, and those recompute;
+code version (:func:`synergrasp.digest.code_version`). When a step has written its file, the run records that
+file's key in ``RUN/steps.json`` (:class:`Ledger`); a re-run keeps a file only when the key recorded for it is the
+key the step has now. A changed setting therefore changes the key of its step and of every step after it, and those recompute;
 a file of an interrupted or older run (no key recorded) is recomputed too.
 """
 
