@@ -97,6 +97,29 @@ def test_an_interrupted_validation_keeps_its_verdicts_and_a_second_run_tests_onl
     assert "tested now" not in capsys.readouterr().out and read_grasps(path).attrs["sim_code_version"] == "other code"
 
 
+def test_a_resumed_validation_shares_every_setting_of_the_interrupted_one(grasp_file_rows):
+    """The rows left to test are given only to a validation of the same settings: one of the execution's that the
+    command line cannot set (the squeeze's 0.3 rad, the closing time) differs, and every row is tested anew."""
+    from dataclasses import replace
+
+    from synergrasp.grasp.record import INTERRUPTED_ATTR, TESTED_COLUMN
+    from synergrasp.sim.options import ValidationOptions
+    from synergrasp.sim.validate import physics_attrs, resumable_rows
+
+    hand, options = load_robot("barrett"), ValidationOptions()
+    rows = grasp_file_rows
+    interrupted = GraspSet(hand=rows.hand, object=rows.object, joint_names=rows.joint_names, position=rows.position,
+                           rotation=rows.rotation, joints=rows.joints, feasible=rows.feasible, epsilon=rows.epsilon,
+                           volume=rows.volume, penetration=rows.penetration, contacts=rows.contacts,
+                           success=np.array([True, False, False]),
+                           attrs={**physics_attrs(hand, options), INTERRUPTED_ATTR: True},
+                           extra={TESTED_COLUMN: np.array([True, True, False])})
+    assert resumable_rows(interrupted, hand, options).tolist() == [2]
+    for execution in (replace(options.execution, closing=0.4), replace(options.execution, close_time=0.8)):
+        assert resumable_rows(interrupted, hand, replace(options, execution=execution)) is None
+    assert resumable_rows(interrupted, hand, replace(options, stop_at_failure=False)) is None
+
+
 def test_validate_in_place_writes_the_success_column(tmp_path, capsys, grasp_file_rows):
     path = tmp_path / "g.h5"
     write_grasps(path, grasp_file_rows.select([0, 1]))

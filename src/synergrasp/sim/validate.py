@@ -361,9 +361,18 @@ def without_physics(grasps: GraspSet) -> GraspSet:
                    extra={k: v for k, v in grasps.extra.items() if not k.startswith(PHYSICS_PREFIX)})
 
 
+_NAMED_SETTINGS = {"friction", "condim", "gravity", "test_time", "max_translation", "max_rotation",
+                   "max_start_penetration", "lift_height", "noslip_iterations", "mass", "density", "test", "execution"}
+"""The :class:`ValidationOptions` fields :func:`physics_attrs` records under names of their own."""
+_NAMED_EXECUTION_SETTINGS = {"hold_object", "squeeze_held", "retreat", "opening", "lock"}
+"""The :class:`~synergrasp.sim.options.ExecutionOptions` fields it records under names of their own."""
+
+
 def physics_attrs(hand: RobotModel, options: ValidationOptions) -> dict[str, object]:
     """The attributes a validation of ``hand``'s grasps with ``options`` records in the grasp set (see
-    :func:`validate_grasp_set`)."""
+    :func:`validate_grasp_set`): every setting that decides a verdict (the execution's ones prefixed
+    ``sim_execution_`` but for the few with names of their own) and the code version, which a resumed validation
+    must share."""
     return {
         "sim_protocol": "lift" if options.test == "lift" else "synergrasp",
         "sim_friction": options.friction,
@@ -382,6 +391,10 @@ def physics_attrs(hand: RobotModel, options: ValidationOptions) -> dict[str, obj
         "sim_lock": options.execution.lock if options.execution.lock is not None else not hand.backdrivable,
         "sim_mass" if options.mass is not None else "sim_density":
             options.mass if options.mass is not None else options.density,
+        **{f"sim_{f.name}": getattr(options, f.name) for f in fields(options)
+           if f.name not in _NAMED_SETTINGS},
+        **{f"sim_execution_{f.name}": getattr(options.execution, f.name)
+           for f in fields(options.execution) if f.name not in _NAMED_EXECUTION_SETTINGS},
         "sim_code_version": code_version(),
     }
 
