@@ -263,6 +263,21 @@ def test_precheck_does_not_change_results(monkeypatch):
     np.testing.assert_array_equal(fast.volume, reference.volume)
 
 
+def test_the_descent_proves_grasps_not_force_closure_that_the_candidate_planes_miss(monkeypatch):
+    """The Frank-Wolfe search for a separating plane rejects grasps the fixed candidate planes (the mean wrench,
+    the axes) let through to the hull, and never one a linear program finds force closure."""
+    rng = np.random.default_rng(14)
+    points, normals = random_grasps(rng, 200, 5, spread=1.0)
+    wrenches = contact_wrenches(points, normals, np.zeros((200, 3)), RADIUS).reshape(200, -1, 6)
+    active = np.ones(wrenches.shape[:2], dtype=bool)
+    by_lp = np.array([strictly_inside_by_lp(w) for w in wrenches])
+    with_descent = quality._maybe_force_closure(wrenches, active)
+    monkeypatch.setattr(quality, "_separated_by_descent", lambda w, on, start: np.zeros(len(w), dtype=bool))
+    candidates_only = quality._maybe_force_closure(wrenches, active)
+    assert np.all(with_descent <= candidates_only) and np.all(with_descent >= by_lp)
+    assert (candidates_only & ~with_descent).sum() >= 0.5 * (candidates_only & ~by_lp).sum() > 0
+
+
 def test_degenerate_grasps_give_zero_without_exception():
     points, normals = equator_contacts(4)
     batch_points = np.stack([points, points, np.zeros((4, 3)) + [RADIUS, 0, 0]])

@@ -51,6 +51,11 @@ WRENCH_DIM = 6
 _MIN_WRENCHES = WRENCH_DIM + 1  # positively spanning R^6 needs at least 7 vectors
 _RANK_TOLERANCE = 1e-9  # relative to the largest singular value
 _QHULL_OPTIONS = ("Qt Q0", None)  # fast first, SciPy's default ("Qx Qt" in 6-D) as the fallback
+SEPARATION_ITERATIONS = 200
+"""Frank-Wolfe steps of the search for a plane that proves a grasp not force closure before its hull is made
+(:func:`_maybe_force_closure`; most such grasps are proven in fewer than 100)."""
+_SEPARATION_COMPACTION = 20
+"""Every this many steps the search drops the grasps it has proven."""
 
 
 @dataclass(frozen=True)
@@ -157,7 +162,7 @@ def _maybe_force_closure(wrenches: np.ndarray, active: np.ndarray) -> np.ndarray
         (batch,) bool, False where the grasp is certainly not force closure (Q1 <= FORCE_CLOSURE_TOLERANCE):
         fewer than 7 wrenches, wrenches in a lower-dimensional subspace, or all wrenches on one side of a plane
         through the origin whose normal is one of a few candidates (the mean wrench, the mean force, the mean
-        torque, the coordinate axes).
+        torque, the coordinate axes) or is found by :func:`_separated_by_descent`.
     """
     masked = np.where(active[..., None], wrenches, 0.0)
     enough = active.sum(axis=1) >= _MIN_WRENCHES
@@ -177,7 +182,42 @@ def _maybe_force_closure(wrenches: np.ndarray, active: np.ndarray) -> np.ndarray
     projections = np.einsum("bdc,bkc->bdk", candidates, masked)
     projections = np.where(active[:, None, :], projections, np.inf)
     separated = np.any((norms[..., 0] > 0) & (projections.min(axis=2) >= -FORCE_CLOSURE_TOLERANCE), axis=1)
+    rest = np.flatnonzero(enough & full_rank & ~separated)
+    separated[rest] = _separated_by_descent(masked[rest], active[rest], mean[rest] / active[rest].sum(axis=1)[:, None])
     return enough & full_rank & ~separated
+
+
+def _separated_by_descent(wrenches: np.ndarray, active: np.ndarray, start: np.ndarray,
+                          iterations: int = SEPARATION_ITERATIONS) -> np.ndarray:
+    """(B,) bool: a plane through the origin found with every active wrench of ``wrenches`` (B, k, 6) on one side
+    (within ``FORCE_CLOSURE_TOLERANCE``), which proves Q1 <= the tolerance without a hull.
+
+    Frank-Wolfe steps toward the point of the wrenches' hull nearest the origin, from ``start`` (B, 6), a point of
+    the hull: at a point ``x``, if no wrench lies farther than the tolerance behind the plane through the origin
+    normal to ``x`` (``min w . x >= -tol |x|``), the hull lies on one side of it; else ``x`` moves to the point
+    nearest the origin on the segment to the wrench most behind. Where the origin lies outside the hull, ``x`` tends
+    to the nearest point and the test succeeds; where a ball about it fits inside, it never does.
+    """
+    found = np.zeros(len(start), dtype=bool)
+    pending = np.arange(len(start))  # the rows not proven yet, whose arrays the loop holds
+    x = start.copy()
+    for iteration in range(iterations):
+        if iteration % _SEPARATION_COMPACTION == 0:  # drop the rows proven since
+            keep = ~found[pending]
+            pending, x = pending[keep], x[keep]
+            w, on = wrenches[pending], active[pending]
+            rows = np.arange(len(pending))
+        if not len(pending):
+            break
+        projections = np.where(on, np.einsum("bkc,bc->bk", w, x), np.inf)
+        most_behind = np.argmin(projections, axis=1)
+        norm = np.linalg.norm(x, axis=1)
+        found[pending] |= (norm > 0) & (projections[rows, most_behind] >= -FORCE_CLOSURE_TOLERANCE * norm)
+        step = x - w[rows, most_behind]
+        squared = np.einsum("bc,bc->b", step, step)
+        fraction = np.clip(np.einsum("bc,bc->b", x, step) / np.where(squared > 0, squared, 1.0), 0.0, 1.0)
+        x -= fraction[:, None] * step
+    return found
 
 
 def _convex_hull(points: np.ndarray) -> ConvexHull | None:
