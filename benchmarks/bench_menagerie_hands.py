@@ -128,7 +128,7 @@ def main() -> None:
                     held.append(f"{int(success.sum())}/{len(success)} ({100 * success.mean():.0f} %)")
                 trials = len(feasible)
                 print(f"| {name} | {label} | {int(feasible.sum())}/{trials} ({100 * np.mean(feasible):.0f} %) | "
-                      + " | ".join(held) + f" | {seconds / trials:.3f} | {setup_seconds:.1f} | {marginal:.3f} | "
+                      + " | ".join(held) + f" | {seconds / trials:.4f} | {setup_seconds:.1f} | {marginal:.4f} | "
                       f"{peak:.0f} |", flush=True)
 
 
