@@ -361,40 +361,29 @@ def without_physics(grasps: GraspSet) -> GraspSet:
                    extra={k: v for k, v in grasps.extra.items() if not k.startswith(PHYSICS_PREFIX)})
 
 
-_NAMED_SETTINGS = {"friction", "condim", "gravity", "test_time", "max_translation", "max_rotation",
-                   "max_start_penetration", "lift_height", "noslip_iterations", "mass", "density", "test", "execution"}
-"""The :class:`ValidationOptions` fields :func:`physics_attrs` records under names of their own."""
-_NAMED_EXECUTION_SETTINGS = {"hold_object", "squeeze_held", "retreat", "opening", "lock"}
-"""The :class:`~synergrasp.sim.options.ExecutionOptions` fields it records under names of their own."""
+_DERIVED_SETTINGS = {"test", "mass", "density", "lift_height", "execution"}
+"""The :class:`ValidationOptions` fields :func:`physics_attrs` records in a form of their own (``sim_protocol``, one
+of ``sim_mass`` and ``sim_density``, ``sim_lift_height`` for the lift only) or field by field (the execution's)."""
 
 
 def physics_attrs(hand: RobotModel, options: ValidationOptions) -> dict[str, object]:
     """The attributes a validation of ``hand``'s grasps with ``options`` records in the grasp set (see
-    :func:`validate_grasp_set`): every setting that decides a verdict (the execution's ones prefixed
-    ``sim_execution_`` but for the few with names of their own) and the code version, which a resumed validation
+    :func:`validate_grasp_set`): every setting that decides a verdict, as ``sim_<field>`` (an execution field
+    without a name of its own there as ``sim_execution_<field>``), and the code version, which a resumed validation
     must share."""
+    execution = options.execution
+    named_execution = {"hold_object": execution.hold_object, "squeeze_held": execution.squeeze_held,
+                       "retreat": execution.retreat, "opening": execution.opening,
+                       "lock": execution.lock if execution.lock is not None else not hand.backdrivable}
     return {
         "sim_protocol": "lift" if options.test == "lift" else "synergrasp",
-        "sim_friction": options.friction,
-        "sim_condim": options.condim,
-        "sim_gravity": options.gravity,
-        "sim_test_time": options.test_time,
-        "sim_max_translation": options.max_translation,
-        "sim_max_rotation": options.max_rotation,
-        "sim_max_start_penetration": options.max_start_penetration,
         **({"sim_lift_height": options.lift_height} if options.test == "lift" else {}),
-        "sim_noslip_iterations": options.noslip_iterations,
-        "sim_hold_object": options.execution.hold_object,
-        "sim_squeeze_held": options.execution.squeeze_held,
-        "sim_retreat": options.execution.retreat,
-        "sim_opening": options.execution.opening,
-        "sim_lock": options.execution.lock if options.execution.lock is not None else not hand.backdrivable,
         "sim_mass" if options.mass is not None else "sim_density":
             options.mass if options.mass is not None else options.density,
-        **{f"sim_{f.name}": getattr(options, f.name) for f in fields(options)
-           if f.name not in _NAMED_SETTINGS},
-        **{f"sim_execution_{f.name}": getattr(options.execution, f.name)
-           for f in fields(options.execution) if f.name not in _NAMED_EXECUTION_SETTINGS},
+        **{f"sim_{f.name}": getattr(options, f.name) for f in fields(options) if f.name not in _DERIVED_SETTINGS},
+        **{f"sim_{name}": value for name, value in named_execution.items()},
+        **{f"sim_execution_{f.name}": getattr(execution, f.name) for f in fields(execution)
+           if f.name not in named_execution},
         "sim_code_version": code_version(),
     }
 
@@ -430,10 +419,8 @@ def validate_grasp_set(grasps: GraspSet, hand: RobotModel, obj: GraspObject, *,
                        progress: Callable[[int, int], None] | None = None) -> tuple[GraspSet, ValidationResult]:
     """Validate every row of a grasp set; return the set with its ``success`` column (replaced) and the result.
 
-    The physics settings are recorded in the set's attrs (``sim_friction``, ``sim_density`` or ``sim_mass``,
-    ``sim_condim``, ``sim_gravity``, ``sim_test_time``, ``sim_max_translation``, ``sim_max_rotation``,
-    ``sim_max_start_penetration``, ``sim_noslip_iterations``, ``sim_hold_object``, ``sim_squeeze_held``,
-    ``sim_retreat``, ``sim_opening``, ``sim_lock``).
+    The physics settings are recorded in the set's attrs (:func:`physics_attrs`: ``sim_friction``, ``sim_density``
+    or ``sim_mass``, ..., ``sim_execution_closing``, ..., ``sim_code_version``).
     """
     try:
         return validate_grasp_sets([grasps], hand, obj, options=options, workers=workers, progress=progress)[0]
